@@ -1,0 +1,56 @@
+# Two commands for a fresh machine: `make run` and `make test`.
+# Each creates .venv, installs the package, and (as root with apt) the display libraries.
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+DEB_PACKAGES := xvfb xauth libgl1-mesa-dri libegl1 libxkbcommon-x11-0 libxcb-cursor0 \
+	libxcb-icccm4 libxcb-keysyms1 libxcb-shape0 libxcb-render-util0 libxcb-image0
+
+.PHONY: run test venv sysdeps lint bench clean
+
+run: venv sysdeps
+	$(BIN)/recipe-editor
+
+test: venv sysdeps
+	$(BIN)/ruff check .
+	$(BIN)/lint-imports
+	$(BIN)/python -m pytest
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "recipe-editor needs Python >= 3.11; set PYTHON=python3.11 (or newer)")'
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+# The Qt window and VTK need an X server (Xvfb when there is no display) and Mesa's GL.
+sysdeps:
+	@missing=""; for p in $(DEB_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if ! command -v dpkg-query >/dev/null 2>&1; then \
+	  echo "note: not a Debian system; make sure Xvfb, Mesa GL/EGL and the xcb libraries for Qt are installed."; exit 0; fi; \
+	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "installing display packages:$$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null \
+	    || { echo "error: apt-get could not install:$$missing"; exit 1; }; \
+	else \
+	  echo "missing Debian packages:$$missing"; \
+	  echo "install them with: sudo apt-get install$$missing"; \
+	  echo "(window tests are skipped without them)"; \
+	fi
+
+lint: venv
+	$(BIN)/ruff check .
+	$(BIN)/lint-imports
+
+bench: venv sysdeps
+	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

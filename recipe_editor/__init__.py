@@ -1,0 +1,3 @@
+"""Recipe Editor: animation recipes as live-linked keyframe splines."""
+
+__version__ = "0.1.0"

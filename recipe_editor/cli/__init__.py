@@ -1,0 +1,90 @@
+"""The ``recipe-editor`` command line (``../shared/spec/cli.md``, version 1).
+
+``main(argv)`` is what the console script and the tests call.  Each command
+lives in its own module ``recipe_editor.cli.cmd_<name>`` with a
+``run(args) -> int``; only ``gui`` imports Qt.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from recipe_editor.cli._common import fail_with_problems
+from recipe_editor.io.errors import LoadError
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 1
+EXIT_USAGE = 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser for every command in the spec."""
+    p = argparse.ArgumentParser(
+        prog="recipe-editor",
+        description="Animation recipes: duplicate a hand-animated avar down a chain as "
+        "live-linked keyframe splines. With no command, opens the editor on the bundled example.",
+    )
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    g = sub.add_parser("gui", help="open the editor on these files")
+    g.add_argument("shot", nargs="?", metavar="SHOT", help="shot JSON or USD (default: the bundled fish)")
+    g.add_argument("--recipe", metavar="RECIPE", help="recipe JSON")
+    g.add_argument("--frame", type=float, metavar="F", help="current frame")
+    g.add_argument("--screenshot", metavar="PNG", help="render the main window once to PNG and exit")
+
+    a = sub.add_parser("apply", help="apply a recipe to shots, authoring every target as a spline")
+    a.add_argument("recipe", metavar="RECIPE")
+    a.add_argument("shots", nargs="+", metavar="SHOT")
+    a.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="output shot (.json, .usda, .usdc, .usd); a folder when several shots are given")
+
+    e = sub.add_parser("extract", help="extract a one-ingredient recipe from example shots")
+    e.add_argument("shots", nargs="+", metavar="SHOT")
+    e.add_argument("--source", required=True, metavar="AVAR")
+    e.add_argument("--targets", required=True, metavar="A,B,...")
+    e.add_argument("--min-shift", type=float, metavar="F")
+    e.add_argument("--max-shift", type=float, metavar="F")
+    e.add_argument("--highpass", type=float, metavar="PERIOD")
+    e.add_argument("-o", "--output", metavar="RECIPE",
+                   help="recipe JSON (stdout without it); a folder when several shots are given")
+
+    s = sub.add_parser("sample", help="evaluate avars at frames")
+    s.add_argument("shot", metavar="SHOT")
+    s.add_argument("--avars", required=True, metavar="A,B,...")
+    s.add_argument("--frames", required=True, metavar="START:END[:STEP]")
+    s.add_argument("--format", choices=["csv", "json"], default="csv")
+
+    v = sub.add_parser("validate", help="check recipe and shot files; prints every problem")
+    v.add_argument("files", nargs="+", metavar="FILE")
+
+    c = sub.add_parser("convert", help="convert a shot between JSON and OpenUSD")
+    c.add_argument("input", metavar="IN")
+    c.add_argument("output", metavar="OUT")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit status (0 ok, 1 bad input, 2 usage)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help exits 0, usage errors exit 2
+        return int(exc.code or 0)
+    command = args.command or "gui"
+    if args.command is None:
+        args = parser.parse_args(["gui"])
+    module = importlib.import_module(f"recipe_editor.cli.cmd_{command}")
+    try:
+        return int(module.run(args))
+    except LoadError as exc:
+        return fail_with_problems(exc.problems)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+def entry_point() -> None:
+    """Console-script wrapper."""
+    sys.exit(main())

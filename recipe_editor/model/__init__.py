@@ -1,0 +1,1 @@
+"""The document: shot + recipe + rig, cached evaluation, events and undoable edits (no Qt)."""
