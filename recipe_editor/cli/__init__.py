@@ -29,16 +29,19 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     g = sub.add_parser("gui", help="open the editor on these files")
-    g.add_argument("shot", nargs="?", metavar="SHOT", help="shot JSON or USD (default: the bundled fish)")
+    g.add_argument("shot", nargs="?", metavar="SHOT",
+                   help="shot JSON or USD (default: the bundled fish)")
     g.add_argument("--recipe", metavar="RECIPE", help="recipe JSON")
     g.add_argument("--frame", type=float, metavar="F", help="current frame")
-    g.add_argument("--screenshot", metavar="PNG", help="render the main window once to PNG and exit")
+    g.add_argument("--screenshot", metavar="PNG",
+                   help="render the main window once to PNG and exit")
 
     a = sub.add_parser("apply", help="apply a recipe to shots, authoring every target as a spline")
     a.add_argument("recipe", metavar="RECIPE")
     a.add_argument("shots", nargs="+", metavar="SHOT")
     a.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="output shot (.json, .usda, .usdc, .usd); a folder when several shots are given")
+                   help="output shot (.json, .usda, .usdc, .usd); "
+                   "a folder when several shots are given")
 
     e = sub.add_parser("extract", help="extract a one-ingredient recipe from example shots")
     e.add_argument("shots", nargs="+", metavar="SHOT")

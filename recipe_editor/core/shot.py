@@ -38,7 +38,9 @@ class BakedAvar:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, BakedAvar):
             return NotImplemented
-        return bool(np.array_equal(self.times, other.times) and np.array_equal(self.values, other.values))
+        return bool(
+            np.array_equal(self.times, other.times) and np.array_equal(self.values, other.values)
+        )
 
     def __hash__(self) -> int:
         return hash((self.times.tobytes(), self.values.tobytes()))
@@ -82,6 +84,8 @@ class Shot:
     avars: dict[str, Avar] = field(default_factory=dict)
     loop: bool = False
     metadata: dict[str, Any] = field(default_factory=dict)
+    #: The shot's own name (the file's ``name``; USD keeps it in customLayerData).
+    name: str = ""
 
     def with_avar(self, name: str, avar: Avar) -> Shot:
         """A copy with ``name`` set to ``avar`` (added at the end if new)."""

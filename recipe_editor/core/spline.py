@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from enum import Enum
+from itertools import pairwise
 
 import numpy as np
 
@@ -97,7 +98,7 @@ class Spline:
     def __post_init__(self) -> None:
         object.__setattr__(self, "knots", tuple(self.knots))
         times = [k.time for k in self.knots]
-        for a, b in zip(times, times[1:], strict=False):
+        for a, b in pairwise(times):
             if not b > a:
                 raise ValueError(f"knot times must increase strictly (got {a!r} then {b!r})")
 

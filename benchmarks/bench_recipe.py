@@ -1,0 +1,100 @@
+"""Benchmark: the recipe engine re-evaluating one ingredient with 100 targets, 2,000 frames.
+
+The source is a turning, swimming fish root (``root.rz``), keyed with exact tangents
+either sparsely (2 knots per 24-frame stroke) or densely (a knot every 3 frames).
+Prints, per case, best-of-runs CPU milliseconds of ``apply_ingredient`` with no
+filter after one knot is dragged (unchanged knots are reused) and after every knot
+changed, and with a high-pass after a drag, split into filter-and-fit (once per
+ingredient) and the per-target transforms; and the knot counts.
+
+    .venv/bin/python benchmarks/bench_recipe.py
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from recipe_editor.core.recipe import apply_ingredient, filtered_source
+from recipe_editor.core.recipe_types import Filter, Ingredient, Target
+from recipe_editor.core.shot import Shot
+from recipe_editor.core.spline import Interp, Knot, Spline
+
+N_TARGETS = 100
+START, END = 1.0, 2000.0
+STROKE = 24.0
+REPEATS = 15
+
+
+def fish_root(knot_step: float) -> Spline:
+    """Slow turns plus swim strokes, keyed every ``knot_step`` frames with exact slopes."""
+    t = np.arange(START - 30.0, END + knot_step, knot_step)
+    w_turn, w_swim = 2 * np.pi / 500.0, 2 * np.pi / STROKE
+    value = 60 * np.sin(w_turn * t) + 15 * np.sin(w_swim * t)
+    slope = 60 * w_turn * np.cos(w_turn * t) + 15 * w_swim * np.cos(w_swim * t)
+    w = knot_step / 3.0
+    return Spline(tuple(Knot(float(a), float(v), None, Interp.CURVE, w, float(s), w, float(s))
+                        for a, v, s in zip(t, value, slope, strict=True)))
+
+
+def dragged(source: Spline, run: int) -> Spline:
+    """``source`` with its middle knot moved, as one mouse move of a drag makes it."""
+    knots = list(source.knots)
+    i = len(knots) // 2
+    knots[i] = knots[i].with_(value=knots[i].value + 0.1 * (run + 1))
+    return source.with_knots(knots)
+
+
+def rebuilt(source: Spline, run: int) -> Spline:
+    """``source`` with every knot a new object (a whole-curve edit: nothing can be reused)."""
+    return source.with_knots([k.with_(value=k.value + 1e-3 * (run + 1)) for k in source.knots])
+
+
+def best_ms(fn, source: Spline, edit) -> float:
+    """Best of ``REPEATS`` runs of ``fn(edit(source))``, in CPU milliseconds."""
+    times = []
+    for run in range(REPEATS):
+        edited = edit(source, run)
+        # CPU time of this thread: the machine is shared, wall-clock would measure the others.
+        t0 = time.thread_time()
+        fn(edited)
+        times.append((time.thread_time() - t0) * 1e3)
+    return min(times)
+
+
+def main() -> None:
+    targets = tuple(Target(f"seg{i:03d}.rz", 1.0 + 0.01 * i, 0.5 * i, 0.1 * i)
+                    for i in range(N_TARGETS))
+    for label, step in (("sparse", STROKE / 2), ("dense", 3.0)):
+        source = fish_root(step)
+        shot = Shot(start=START, end=END, avars={"root.rz": source})
+        plain = Ingredient("tail", "root.rz", targets)
+        high = plain.with_(filter=Filter("highpass", 96.0))
+        out = apply_ingredient(high, source, shot)  # warms imports
+        def plain_fn(s: Spline, i: Ingredient = plain, h: Shot = shot) -> object:
+            return apply_ingredient(i, s, h)
+
+        def high_fn(s: Spline, i: Ingredient = high, h: Shot = shot) -> object:
+            return apply_ingredient(i, s, h)
+
+        def fit_fn(s: Spline, i: Ingredient = high, h: Shot = shot) -> object:
+            return filtered_source(i, s, h)
+
+        plain_fn(source)
+        ms_drag = best_ms(plain_fn, source, dragged)
+        ms_plain = best_ms(plain_fn, source, rebuilt)
+        ms_high = best_ms(high_fn, source, dragged)
+        ms_fit = best_ms(fit_fn, source, dragged)
+        print(f"{label}: source_knots={len(source.knots)} targets={N_TARGETS} "
+              f"frames={int(END - START + 1)} filtered_target_knots="
+              f"{max(len(s.knots) for s in out.values())}")
+        print(f"  no_filter_drag_ms={ms_drag:.2f}  no_filter_whole_curve_ms={ms_plain:.2f}")
+        print(f"  highpass_drag_ms={ms_high:.2f} (filter_and_fit_ms={ms_fit:.2f}, "
+              f"transforms_ms={ms_high - ms_fit:.2f})")
+    print(f"load_average_1min={os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()

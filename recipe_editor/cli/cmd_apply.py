@@ -1,0 +1,58 @@
+"""``recipe-editor apply RECIPE SHOT... -o OUT``: author every target avar as a keyframe spline.
+
+One shot: OUT is the output shot file (``.json``, ``.usda``, ``.usdc``, ``.usd``).  Several
+shots: OUT is a folder (created if missing) and each shot is written to
+``OUT/<shot stem><same extension>``, with a progress bar when stderr is a terminal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from recipe_editor.cli._common import fail_with_problems, progress
+from recipe_editor.core.recipe import RecipeError, applied_shot
+from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.recipe_json import load_recipe
+from recipe_editor.io.shots import SHOT_SUFFIXES, load_shot, save_shot
+
+
+def _outputs(shots: list[str], out: str) -> list[Path] | str:
+    """Where each shot goes, or a usage message."""
+    target = Path(out)
+    if len(shots) == 1 and not target.is_dir():
+        if target.suffix.lower() not in SHOT_SUFFIXES:
+            return f"OUT {out!r} must end in one of {', '.join(SHOT_SUFFIXES)}"
+        return [target]
+    if target.exists() and not target.is_dir():
+        return f"OUT {out!r} must be a folder when several shots are given"
+    paths = [target / Path(s).name for s in shots]
+    names = [p.name for p in paths]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        return f"several shots would be written to the same file in {out!r}: {', '.join(clash)}"
+    return paths
+
+
+def run(args: argparse.Namespace) -> int:
+    """Apply RECIPE to each SHOT and write it; 1 on bad input (one line per problem), 2 on usage."""
+    outputs = _outputs(list(args.shots), args.output)
+    if isinstance(outputs, str):
+        print(f"recipe-editor apply: error: {outputs}", file=sys.stderr)
+        return 2
+    recipe = load_recipe(args.recipe)
+    if len(outputs) > 1:
+        Path(args.output).mkdir(parents=True, exist_ok=True)
+    problems: list[Problem] = []
+    for shot_path, out_path in progress(list(zip(args.shots, outputs, strict=True)), "apply"):
+        try:
+            shot = load_shot(shot_path)
+            save_shot(applied_shot(recipe, shot), out_path)
+        except LoadError as exc:
+            problems.extend(exc.problems)
+        except RecipeError as exc:
+            problems.append(Problem(shot_path, "", f"cannot apply {args.recipe}: {exc}"))
+        except OSError as exc:
+            problems.append(Problem(str(out_path), "", f"cannot write: {exc.strerror or exc}"))
+    return fail_with_problems(problems) if problems else 0

@@ -1,0 +1,146 @@
+"""``recipe-editor extract SHOT... --source AVAR --targets A,B,... [-o RECIPE]``.
+
+Extracts a one-ingredient recipe from each example shot (shot JSON, OpenUSD, or a
+per-frame CSV through :mod:`recipe_editor.io.csv_import`) and writes it as recipe
+JSON, to ``-o`` or stdout, each target carrying its ``fit``.  A table of shift,
+scale, offset and r2 per target, and every warning, goes to stderr.  With several
+shots ``-o`` is a folder that receives ``<shot file stem>.json`` for each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any, TextIO
+
+from recipe_editor.cli._common import fail_with_problems, progress, split_names
+from recipe_editor.core.extraction import Extraction, ExtractionError, extract_ingredient
+from recipe_editor.core.recipe_types import Fit, Ingredient, Recipe, Target
+from recipe_editor.core.shot import Shot
+from recipe_editor.io.errors import LoadError, Problem
+
+#: Shot metadata keys copied into the extracted recipe's metadata (credit travels along).
+CARRIED_METADATA = ("attribution", "licence", "license", "source")
+
+
+def load_example_shot(path: str) -> Shot:
+    """A shot from JSON, OpenUSD or (by its ``.csv`` extension) a per-frame CSV."""
+    if Path(path).suffix.lower() == ".csv":
+        from recipe_editor.io.csv_import import load_csv_shot
+
+        return load_csv_shot(path)
+    from recipe_editor.io.shots import load_shot
+
+    return load_shot(path)
+
+
+def rounded(ingredient: Ingredient) -> Ingredient:
+    """The ingredient with numbers rounded for a readable file: shifts, offsets and fits to
+    1e-4, scales to 6 significant digits (far below what extraction can resolve)."""
+    targets = []
+    for t in ingredient.targets:
+        fit = None if t.fit is None else Fit(round(t.fit.r2, 4), round(t.fit.rms, 4))
+        targets.append(Target(t.avar, float(f"{t.scale:.6g}"), round(t.offset, 4),
+                              round(t.shift, 4), fit))
+    return ingredient.with_(targets=tuple(targets))
+
+
+def extraction_recipe(extraction: Extraction, shot: Shot, shot_path: str,
+                      settings: dict[str, Any]) -> Recipe:
+    """The one-ingredient recipe an extraction makes (rounded), saying where it came from."""
+    ing = rounded(extraction.ingredient)
+    name = shot.name or Path(shot_path).stem
+    metadata: dict[str, Any] = {
+        "extracted_from": Path(shot_path).name,
+        "extraction": {"source": ing.source, **settings},
+    }
+    if extraction.warnings:
+        metadata["extraction"]["warnings"] = list(extraction.warnings)
+    for key in CARRIED_METADATA:
+        if key in shot.metadata:
+            metadata[key] = shot.metadata[key]
+    return Recipe(
+        name=name,
+        ingredients=(ing,),
+        character=shot.character,
+        description=f"Extracted from {Path(shot_path).name}: {ing.source} copied onto "
+        f"{len(ing.targets)} target(s).",
+        metadata=metadata,
+    )
+
+
+def print_table(extraction: Extraction, shot_path: str, out: TextIO) -> None:
+    """The per-target table (shift, scale, offset, r2) and the warnings, for a person."""
+    rows = extraction.rows
+    width = max([len("target"), *(len(r.avar) for r in rows)])
+    print(f"{shot_path}: {extraction.ingredient.source} -> {len(rows)} target(s)", file=out)
+    print(f"  {'target':<{width}}  {'shift':>8}  {'scale':>8}  {'offset':>9}  {'r2':>6}",
+          file=out)
+    for r in rows:
+        print(f"  {r.avar:<{width}}  {r.shift:8.3f}  {r.scale:8.4f}  {r.offset:9.4f}  "
+              f"{r.r2:6.3f}", file=out)
+    for w in extraction.warnings:
+        print(f"  warning: {w}", file=out)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Extract from every shot; 2 for usage errors, 1 if any shot could not be extracted."""
+    from recipe_editor.io.recipe_json import dump_recipe, save_recipe
+
+    targets = split_names(args.targets)
+    if not targets:
+        print("recipe-editor extract: --targets names no avar", file=sys.stderr)
+        return 2
+    shots: list[str] = list(args.shots)
+    several = len(shots) > 1
+    out_dir: Path | None = None
+    if several:
+        if not args.output:
+            print("recipe-editor extract: with several shots, -o must name a folder",
+                  file=sys.stderr)
+            return 2
+        out_dir = Path(args.output)
+        if out_dir.exists() and not out_dir.is_dir():
+            print(f"recipe-editor extract: -o {args.output}: not a folder (several shots "
+                  "write one recipe each)", file=sys.stderr)
+            return 2
+        stems = [Path(s).stem for s in shots]
+        clash = sorted({s for s in stems if stems.count(s) > 1})
+        if clash:
+            print(f"recipe-editor extract: several shots would write {clash[0]}.json",
+                  file=sys.stderr)
+            return 2
+        out_dir.mkdir(parents=True, exist_ok=True)
+
+    settings = {"min_shift": args.min_shift, "max_shift": args.max_shift,
+                "highpass": args.highpass}
+    problems: list[Problem] = []
+    for path in progress(shots, "extract"):
+        try:
+            shot = load_example_shot(path)
+            extraction = extract_ingredient(
+                shot, args.source, targets, min_shift=args.min_shift, max_shift=args.max_shift,
+                highpass=args.highpass, name=args.source.rpartition(".")[0] or args.source,
+            )
+        except LoadError as exc:
+            problems.extend(exc.problems)
+            continue
+        except ExtractionError as exc:
+            problems.append(Problem(path, "", str(exc)))
+            continue
+        print_table(extraction, path, sys.stderr)
+        recipe = extraction_recipe(extraction, shot, path, settings)
+        try:
+            if out_dir is not None:
+                save_recipe(recipe, out_dir / f"{Path(path).stem}.json")
+            elif args.output:
+                save_recipe(recipe, args.output)
+            else:
+                sys.stdout.write(dump_recipe(recipe))
+        except OSError as exc:
+            target = args.output or "stdout"
+            problems.append(Problem(str(target), "", f"cannot write: {exc.strerror or exc}"))
+    if problems:
+        return fail_with_problems(problems)
+    return 0

@@ -1,0 +1,62 @@
+"""``recipe-editor validate FILE...``: check recipe and shot files, printing every problem.
+
+A JSON file is a recipe or a shot by its ``format`` key; ``.usda``/``.usdc``/``.usd``
+files are shots. Good files print ``FILE: ok`` on stdout; each problem of a bad one
+goes to stderr on its own line. One bad file never stops the others.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from recipe_editor.cli._common import fail_with_problems
+from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.jsonload import MAX_RECIPE_BYTES, MAX_SHOT_BYTES, read_json
+from recipe_editor.io.shots import JSON_SUFFIXES, is_usd_path
+
+
+def validate_file(path: str) -> list[Problem]:
+    """Every problem in ``path`` (empty when it loads cleanly); never raises LoadError."""
+    try:
+        if is_usd_path(path):
+            from recipe_editor.io.usd import read_usd
+
+            read_usd(path)
+            return []
+        obj = read_json(path, max_bytes=max(MAX_RECIPE_BYTES, MAX_SHOT_BYTES))
+        fmt = obj.get("format") if isinstance(obj, dict) else None
+        if fmt == "animation-recipe":
+            from recipe_editor.io.recipe_json import recipe_from_json
+
+            if Path(path).stat().st_size > MAX_RECIPE_BYTES:
+                return [Problem(path, "", f"a recipe file may be at most "
+                                f"{MAX_RECIPE_BYTES // (1024 * 1024)} MB")]
+            recipe_from_json(obj, path)
+        elif fmt == "animation-shot":
+            from recipe_editor.io.shot_json import shot_from_json
+
+            shot_from_json(obj, path)
+        else:
+            shown = "missing" if not isinstance(obj, dict) or "format" not in obj else repr(fmt)
+            hint = "" if Path(path).suffix.lower() in JSON_SUFFIXES else " (or a .usd* shot)"
+            return [Problem(path, "$.format", f"{shown}; expected \"animation-recipe\" or "
+                            f"\"animation-shot\"{hint}")]
+    except LoadError as exc:
+        return exc.problems
+    return []
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate every file; 0 when all are good, 1 when any is bad."""
+    status = 0
+    for path in args.files:
+        problems = validate_file(path)
+        if problems:
+            fail_with_problems(problems)
+            status = 1
+        else:
+            print(f"{path}: ok")
+        sys.stdout.flush()
+    return status

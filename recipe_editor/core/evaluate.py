@@ -1,0 +1,766 @@
+"""Vectorised evaluation of splines, matching ``pxr/base/ts/eval.cpp`` (usd-core 26.11).
+
+The evaluator follows OpenUSD Ts (Bezier curve type) case for case: the
+segment lookup, the value/derivative rules at knots, the extrapolation slopes,
+loop resolution, the eval-time de-regression of wide tangents (Ts always uses
+the *Keep Ratio* strategy when it evaluates) and the Cardano root finder that
+inverts the time cubic.  ``tests/core/test_ts_oracle.py`` checks it against
+``pxr.Ts`` itself; docs/splines.md describes the semantics.
+
+Inverting the time cubic is where the work is.  Most samples lie on segments
+and at parameters where the root is well conditioned: there a per-segment
+precomputed Cardano form gives Ts's answer to ~1e-15.  Where it is not (nearly
+vertical tangents, nearly degenerate cubics) the sample is recomputed with
+Ts's own arithmetic in Ts's own order, including glibc's ``cbrt``, because
+there the last bit of every intermediate shows in the result.
+
+All work is numpy over flat arrays of samples: many splines are packed into
+one knot table and every sample carries the id of the spline it reads.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from recipe_editor.core.spline import ExtrapMode, Interp, Knot, Spline
+
+__all__ = [
+    "auto_tangents",
+    "evaluate",
+    "evaluate_derivative",
+    "evaluate_many",
+    "evaluate_many_derivative",
+]
+
+
+# How a Bezier segment's parameter is found (see _classify); a segment's code
+# is its kind, or one of the non-Bezier codes.
+_EXACT, _LINTIME, _QUAD, _ONE_ROOT, _THREE_ROOTS = 0, 1, 2, 3, 4
+_CODE_HELD, _CODE_LINEAR = 5, 6
+# Samples are sorted into cases: a segment code, or one of these.
+_CODE_BEFORE, _CODE_AFTER, _CASE_AT_KNOT = 7, 8, 9
+_N_CASES = 10
+
+_LOOP_CODE = {ExtrapMode.LOOP_REPEAT: 1, ExtrapMode.LOOP_RESET: 2, ExtrapMode.LOOP_OSCILLATE: 3}
+_REPEAT, _RESET, _OSCILLATE = 1, 2, 3
+
+# Constants of pxr/base/ts/regressionPreventer.cpp.
+_WRITE_PADDING = 1e-5
+_READ_PADDING = 1e-6
+_CONTAINED_MAX = 1.0
+# Tininess constant of pxr/base/ts/eval.cpp (_FindMonotonicZero).
+_COEFF_EPSILON = 1e-10
+# The fast path is used only where the cubic is far from degenerate and the
+# time function's slope is at least this fraction of the segment length.
+_WELL_CONDITIONED = 1e-2
+_EPS = float(np.finfo(float).eps)
+
+
+# ----------------------------------------------------------------------------
+# Per-spline tables
+
+
+def _deregress_keep_ratio(w1: float, w2: float) -> tuple[float, float]:
+    """Normalised tangent widths after Ts's Keep Ratio de-regression.
+
+    Mirrors ``_AreTanWidthsRegressive`` and ``_AdjustWithKeepRatio``.
+    """
+    if w1 <= _CONTAINED_MAX and w2 <= _CONTAINED_MAX:
+        return w1, w2
+    p1 = w1 + _READ_PADDING
+    p2 = w2 + _READ_PADDING
+    if not (p1 * p1) + (p2 * p2) - 2 * (p1 + p2) + (p1 * p2) + 1 > 0.0:
+        return w1, w2
+    if w1 < _READ_PADDING:
+        return w1, _CONTAINED_MAX - _WRITE_PADDING
+    if w2 < _READ_PADDING:
+        return _CONTAINED_MAX - _WRITE_PADDING, w2
+    ratio = w1 / w2
+    adjusted_opposite = (math.sqrt(ratio) + ratio + 1) / (ratio * ratio + ratio + 1)
+    return ratio * adjusted_opposite - _WRITE_PADDING, adjusted_opposite - _WRITE_PADDING
+
+
+def _segment_slope(begin: Knot, end: Knot) -> float:
+    return (end.left_value - begin.value) / (end.time - begin.time)
+
+
+def _extrap_slope(spline: Spline, pre: bool) -> float:
+    """Ts ``_GetExtrapolationSlope`` for one side (loop modes give 0, as in Ts)."""
+    extrap = spline.pre_extrap if pre else spline.post_extrap
+    knots = spline.knots
+    if extrap.mode == ExtrapMode.HELD:
+        return 0.0
+    if extrap.mode == ExtrapMode.SLOPED:
+        return float(extrap.slope)
+    if len(knots) < 2 or extrap.mode != ExtrapMode.LINEAR:
+        return 0.0
+    if pre:
+        end, adjacent = knots[0], knots[1]
+        if end.is_dual_valued or end.next_interp == Interp.HELD:
+            return 0.0
+        if end.next_interp == Interp.LINEAR:
+            return _segment_slope(end, adjacent)
+        return float(end.post_tan_slope)
+    end, adjacent = knots[-1], knots[-2]
+    if end.is_dual_valued or adjacent.next_interp == Interp.HELD:
+        return 0.0
+    if adjacent.next_interp == Interp.LINEAR:
+        return _segment_slope(adjacent, end)
+    return float(end.pre_tan_slope)
+
+
+def _min_slope(a: float, b: float, c: float) -> float:
+    """Smallest value of the time function's slope 3a u^2 + 2b u + c on [0, 1]."""
+    candidates = [c, 3 * a + 2 * b + c]
+    if a != 0:
+        vertex = -b / (3 * a)
+        if 0 < vertex < 1:
+            candidates.append(c - b * b / (3 * a))
+    return min(candidates)
+
+
+def _classify(
+    x0: float, x1: float, x2: float, x3: float
+) -> tuple[int, tuple[float, float, float, float], bool]:
+    """How to find a Bezier segment's parameter quickly, its constants, and whether
+    each sample must still be checked for ill conditioning.
+
+    Ts builds the time cubic from control times offset by the sample time, so
+    its coefficients carry rounding noise of a few ulps of the times.  A fast
+    class is chosen only when that noise cannot change Ts's branch and Ts's
+    Cardano formula works with moderate numbers (so Ts itself is accurate and
+    any accurate method agrees with it); everything else takes Ts's path.
+    """
+    # Offsets from the segment start are exact (Sterbenz), as Ts's offsets from
+    # the sample time are, so these coefficients are as accurate as Ts's.
+    p1, p2, dt = x1 - x0, x2 - x0, x3 - x0
+    ta = 3 * p1 - 3 * p2 + dt
+    tb = -6 * p1 + 3 * p2
+    tc = 3 * p1
+    noise = 64 * _EPS * max(abs(x0), abs(x1), abs(x2), abs(x3), 1.0)
+    a_zero = abs(ta) + noise < _COEFF_EPSILON
+    b_zero = abs(tb) + noise < _COEFF_EPSILON
+    # Below twice the per-sample threshold some samples may need Ts's path.
+    risky = _min_slope(ta, tb, tc) < 2 * _WELL_CONDITIONED * dt
+    if a_zero and b_zero:
+        if abs(tc) >= _WELL_CONDITIONED * dt:
+            return _LINTIME, (tc, 0.0, 0.0, 0.0), risky
+    elif a_zero:
+        if abs(tb) - noise >= _COEFF_EPSILON and abs(tb) >= 0.1 * dt and abs(tc) <= 100 * abs(tb):
+            return _QUAD, (tb, tc, 0.0, 0.0), risky
+    elif abs(ta) - noise >= _COEFF_EPSILON:
+        # Ts's Cardano works with b/a and c/a; bounded, its rounding is ~eps * |b/a|.
+        bn, cn = tb / ta, tc / ta
+        if abs(bn) <= 100 and abs(cn) <= 100:
+            p3 = ((3 * cn - bn * bn) / 3) / 3
+            p33 = p3 * p3 * p3
+            q0 = (2 * bn * bn * bn - 9 * bn * cn) / 54
+            h = 1 / (2 * ta)
+            if ta > 0:
+                # q2 is affine in the sample time; its largest square is at an end.
+                q2_max = max(q0 * q0, (q0 - dt * h) ** 2)
+                risky = risky or not p33 >= 2e-3 * q2_max
+                return _ONE_ROOT, (q0, h, p33, bn / 3), risky
+            if p33 < 0:
+                r = math.sqrt(-p33)
+                fa, fb = -q0 / r, -h / r
+                risky = risky or not max(abs(fa), abs(fa - dt * fb)) <= 1 - 2e-4
+                return _THREE_ROOTS, (fa, fb, 2 * math.cbrt(r), bn / 3), risky
+    return _EXACT, (0.0, 0.0, 0.0, 0.0), True
+
+
+_KNOT_KEYS = ("time", "value", "pre_value", "pre_slope", "post_slope", "lin_slope", "code",
+              "risky")
+# Rows of the per-segment table, gathered together (one gather beats many).
+_X0, _FA, _FB, _FC, _FD, _VA, _VB, _VC, _VD, _TA, _TB, _TC, _SCALE, _X1, _X2, _X3 = range(16)
+_N_ROWS = 16
+
+
+def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
+    """Precomputed arrays of one spline, cached on the (immutable) spline.
+
+    Knot arrays hold a pad before the first knot: its "segment" is the
+    pre-extrapolation (code BEFORE, slope in ``lin_slope``); the last knot's
+    segment is the post-extrapolation (code AFTER).  So the segment index of
+    every sample is simply the index of the last knot before it.
+    """
+    cached = spline._cache.get("ts_tables")
+    if cached is not None:
+        return cached
+    knots = spline.knots
+    n = len(knots)
+    cols: dict[str, list[float]] = {key: [0.0] * (n + 1) for key in _KNOT_KEYS}
+    seg = np.zeros((_N_ROWS, n + 1))
+    nan = math.nan
+    cols["time"][0] = cols["value"][0] = cols["pre_value"][0] = nan
+    cols["code"][0] = _CODE_BEFORE
+    if n:
+        cols["lin_slope"][0] = _extrap_slope(spline, True)
+        cols["lin_slope"][n] = _extrap_slope(spline, False)
+        cols["code"][n] = _CODE_AFTER
+    for i, k in enumerate(knots, start=1):
+        cols["time"][i] = k.time
+        cols["value"][i] = k.value
+        cols["pre_value"][i] = k.left_value
+        cols["pre_slope"][i] = k.pre_tan_slope
+        cols["post_slope"][i] = k.post_tan_slope
+    for i in range(1, n):
+        b, e = knots[i - 1], knots[i]
+        cols["lin_slope"][i] = _segment_slope(b, e)
+        if b.next_interp == Interp.HELD:
+            cols["code"][i] = _CODE_HELD
+            continue
+        if b.next_interp == Interp.LINEAR:
+            cols["code"][i] = _CODE_LINEAR
+            continue
+        interval = e.time - b.time
+        w1, w2 = b.post_tan_width / interval, e.pre_tan_width / interval
+        a1, a2 = _deregress_keep_ratio(w1, w2)
+        # Ts rewrites a width only when the solver changed it; keep the raw
+        # width otherwise so no rounding creeps in through the normalisation.
+        post_w = b.post_tan_width if a1 == w1 else a1 * interval
+        pre_w = e.pre_tan_width if a2 == w2 else a2 * interval
+        x0, x1, x2, x3 = b.time, b.time + post_w, e.time - pre_w, e.time
+        p0 = b.value
+        p1 = b.value + post_w * b.post_tan_slope
+        p2 = e.left_value + (-pre_w * e.pre_tan_slope)
+        p3 = e.left_value
+        kind, (fa, fb, fc, fd), risky = _classify(x0, x1, x2, x3)
+        cols["code"][i] = kind
+        cols["risky"][i] = float(risky)
+        seg[:, i] = (
+            x0, fa, fb, fc, fd,
+            -p0 + 3 * p1 - 3 * p2 + p3,
+            3 * p0 - 6 * p1 + 3 * p2,
+            -3 * p0 + 3 * p1,
+            p0,
+            # Ts's derivative divides by the time cubic of the un-offset times.
+            -x0 + 3 * x1 - 3 * x2 + x3,
+            3 * x0 - 6 * x1 + 3 * x2,
+            -3 * x0 + 3 * x1,
+            _WELL_CONDITIONED * interval,
+            x1, x2, x3,
+        )
+    tables = {key: np.array(vals, dtype=float) for key, vals in cols.items()}
+    tables["code"] = tables["code"].astype(np.intp)
+    tables["risky"] = tables["risky"].astype(bool)
+    tables["seg"] = seg
+    if n:
+        first, last = knots[0], knots[-1]
+        # usd-core 26.11 offsets each repeat by the rise of the side it
+        # continues: left values before the knots, right values after them.
+        repeat_pre = last.left_value - first.left_value
+        repeat_post = last.value - first.value
+        t_first, t_last = first.time, last.time
+    else:
+        repeat_pre = repeat_post = t_first = t_last = 0.0
+    pre_loop = _LOOP_CODE.get(ExtrapMode(spline.pre_extrap.mode), 0) if n > 1 else 0
+    post_loop = _LOOP_CODE.get(ExtrapMode(spline.post_extrap.mode), 0) if n > 1 else 0
+    tables.update(
+        count=np.array([n], dtype=np.intp),
+        first=np.array([t_first]),
+        last=np.array([t_last]),
+        pre_loop=np.array([pre_loop], dtype=np.int8),
+        post_loop=np.array([post_loop], dtype=np.int8),
+        repeat_offset_pre=np.array([repeat_pre]),
+        repeat_offset_post=np.array([repeat_post]),
+    )
+    for arr in tables.values():
+        arr.setflags(write=False)
+    spline._cache["ts_tables"] = tables
+    return tables
+
+
+@dataclass(frozen=True, slots=True)
+class _Tables:
+    """The tables of one or more splines packed end to end, then one more pad.
+
+    Knot arrays (and the columns of ``seg``) are indexed by global knot index,
+    a segment by its first knot (see ``_spline_tables``).  Spline arrays are
+    indexed by spline id; ``start`` is the global index of a spline's pad.
+    """
+
+    time: np.ndarray
+    value: np.ndarray
+    pre_value: np.ndarray
+    pre_slope: np.ndarray
+    post_slope: np.ndarray
+    lin_slope: np.ndarray
+    code: np.ndarray
+    risky: np.ndarray
+    seg: np.ndarray
+    count: np.ndarray
+    first: np.ndarray
+    last: np.ndarray
+    pre_loop: np.ndarray
+    post_loop: np.ndarray
+    repeat_offset_pre: np.ndarray
+    repeat_offset_post: np.ndarray
+    start: np.ndarray
+
+
+_TRAILING_PAD = {
+    "time": np.array([math.nan]), "value": np.array([math.nan]),
+    "pre_value": np.array([math.nan]), "pre_slope": np.zeros(1), "post_slope": np.zeros(1),
+    "lin_slope": np.zeros(1), "code": np.array([_CODE_AFTER], dtype=np.intp),
+    "risky": np.zeros(1, dtype=bool), "seg": np.zeros((_N_ROWS, 1)),
+}
+
+
+def _pack(splines: Sequence[Spline]) -> _Tables:
+    parts = [_spline_tables(s) for s in splines]
+    fields = {}
+    for key in parts[0]:
+        arrays = [p[key] for p in parts]
+        if key in _TRAILING_PAD:
+            # The pad after the last knot makes "the knot after this segment"
+            # valid for every segment, including the post-extrapolation.
+            arrays.append(_TRAILING_PAD[key])
+        fields[key] = np.concatenate(arrays, axis=-1)
+    sizes = fields["count"] + 1
+    fields["start"] = np.concatenate(([0], np.cumsum(sizes)[:-1])).astype(np.intp)
+    return _Tables(**fields)
+
+
+# ----------------------------------------------------------------------------
+# Ts's own root finding (pxr/base/ts/eval.cpp), vectorised
+
+
+def _filter_zeroes(*candidates: np.ndarray) -> np.ndarray:
+    """The candidate closest to 0.5 (the first on ties), like Ts ``_FilterZeros``."""
+    result = candidates[0]
+    min_error = np.abs(result - 0.5)
+    for c in candidates[1:]:
+        error = np.abs(c - 0.5)
+        closer = error < min_error
+        result = np.where(closer, c, result)
+        min_error = np.where(closer, error, min_error)
+    return result
+
+
+# glibc's cbrt (sysdeps/ieee754/dbl-64/s_cbrt.c), which Ts calls through
+# std::cbrt.  numpy's SIMD cbrt differs from it in the last bit for about half
+# of all inputs, and near a vertical tangent that bit shows in the result.
+_CBRT2 = 1.2599210498948731648
+_SQR_CBRT2 = 1.5874010519681994748
+_CBRT_FACTOR = np.array([1.0 / _SQR_CBRT2, 1.0 / _CBRT2, 1.0, _CBRT2, _SQR_CBRT2])
+
+
+def _cbrt(x: np.ndarray) -> np.ndarray:
+    """Cube root, bit-identical to glibc's ``cbrt``."""
+    xm, xe = np.frexp(np.abs(x))
+    u = 0.354895765043919860 + (
+        (1.50819193781584896 + ((-2.11499494167371287 + ((2.44693122563534430 + (
+            (-1.83469277483613086 + (0.784932344976639262 - 0.145263899385486377 * xm) * xm)
+            * xm)) * xm)) * xm)) * xm
+    )
+    t2 = u * u * u
+    # C's % and / truncate toward zero.
+    ym = u * (t2 + 2.0 * xm) / (2.0 * t2 + xm) * _CBRT_FACTOR[2 + np.fmod(xe, 3)]
+    result = np.copysign(np.ldexp(ym, np.trunc(xe / 3).astype(np.int32)), x)
+    special = (x == 0) | ~np.isfinite(x)
+    if special.any():
+        result = np.where(special, x + x, result)
+    return result
+
+
+def _acos(x: np.ndarray) -> np.ndarray:
+    """Arc cosine as glibc's ``acos`` rounds it, in all but rare last-bit cases.
+
+    numpy's SIMD ``arccos`` is off by one bit for about one input in ten;
+    evaluating in long double and rounding once agrees with glibc far more often.
+    """
+    return np.arccos(x.astype(np.longdouble)).astype(np.float64)
+
+
+def _cardano(b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    p = (3 * c - b * b) / 3
+    p3 = p / 3
+    p33 = p3 * p3 * p3
+    q = (2 * b * b * b - 9 * b * c + 27 * d) / 27
+    q2 = q / 2
+    discrim = q2 * q2 + p33
+    b3 = b / 3
+    out = np.empty_like(b)
+    three = discrim < 0
+    if three.any():
+        r = np.sqrt(-p33[three])
+        t = -q[three] / (2 * r)
+        phi = _acos(np.clip(t, -1, 1))
+        t1 = 2 * _cbrt(r)
+        bb = b3[three]
+        root1 = t1 * np.cos(phi / 3) - bb
+        root2 = t1 * np.cos((phi + 2 * math.pi) / 3) - bb
+        root3 = t1 * np.cos((phi + 4 * math.pi) / 3) - bb
+        out[three] = _filter_zeroes(root1, root2, root3)
+    two = discrim == 0
+    if two.any():
+        u1 = -_cbrt(q2[two])
+        bb = b3[two]
+        out[two] = _filter_zeroes(2 * u1 - bb, -u1 - bb)
+    # Ts's last branch also takes NaN discriminants (overflowed inputs).
+    one = ~(three | two)
+    if one.any():
+        sd = np.sqrt(discrim[one])
+        qq = q2[one]
+        out[one] = _cbrt(sd - qq) - _cbrt(sd + qq) - b3[one]
+    return out
+
+
+def _monotonic_zero(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Ts ``_FindMonotonicZero``: where the monotonic cubic a u^3 + b u^2 + c u + d is 0."""
+    a_zero = np.abs(a) < _COEFF_EPSILON
+    b_zero = np.abs(b) < _COEFF_EPSILON
+    out = np.zeros_like(a)
+    with np.errstate(all="ignore"):
+        linear = a_zero & b_zero
+        if linear.any():
+            out[linear] = -d[linear] / c[linear]
+        quad = a_zero & ~b_zero
+        if quad.any():
+            qa, qb, qc = b[quad], c[quad], d[quad]
+            discrim = np.sqrt(qb**2 - 4 * qa * qc)
+            out[quad] = _filter_zeroes((-qb - discrim) / (2 * qa), (-qb + discrim) / (2 * qa))
+        cubic = ~a_zero
+        if cubic.any():
+            ca = a[cubic]
+            out[cubic] = _cardano(b[cubic] / ca, c[cubic] / ca, d[cubic] / ca)
+    # A constant time function (all three near zero) gives 0 in Ts too.
+    out[a_zero & b_zero & (np.abs(c) < _COEFF_EPSILON)] = 0.0
+    return out
+
+
+def _exact_parameter(rows: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Ts ``_FindBezierParameter`` with Ts's arithmetic, before clamping.
+
+    ``rows`` are the segment-table rows gathered for each sample.
+    """
+    p0 = rows[_X0] - t
+    p1 = rows[_X1] - t
+    p2 = rows[_X2] - t
+    p3 = rows[_X3] - t
+    return _monotonic_zero(
+        -p0 + 3 * p1 - 3 * p2 + p3,
+        3 * p0 - 6 * p1 + 3 * p2,
+        -3 * p0 + 3 * p1,
+        p0,
+    )
+
+
+# ----------------------------------------------------------------------------
+# Bezier segments
+
+
+def _fast_parameter(
+    kind: int, rows: np.ndarray, risky: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The parameter on segments of one fast kind, and which samples need Ts's path."""
+    d = rows[_X0] - t
+    fa, fb = rows[_FA], rows[_FB]
+    check = np.flatnonzero(risky) if risky.any() else None
+    bad: np.ndarray | bool = False
+    with np.errstate(all="ignore"):
+        if kind == _ONE_ROOT:
+            q2 = fa + d * fb
+            q2sq = q2 * q2
+            p33 = rows[_FC]
+            disc = q2sq + p33
+            sd = np.sqrt(disc)
+            u = np.cbrt(sd - q2) - np.cbrt(sd + q2) - rows[_FD]
+            if check is not None:
+                # One cube root cancels when p33 or the discriminant is tiny next to q2^2.
+                q, p, di = q2sq[check], p33[check], disc[check]
+                bad = ~(np.abs(p) >= 1e-3 * q) | ~(di >= 1e-3 * q)
+        elif kind == _THREE_ROOTS:
+            arg = fa + d * fb
+            phi = np.arccos(np.clip(arg, -1.0, 1.0))
+            u = rows[_FC] * np.cos((phi + 4 * math.pi) / 3) - rows[_FD]
+            if check is not None:
+                bad = ~(np.abs(arg[check]) <= 1 - 1e-4)
+        elif kind == _LINTIME:
+            u = -d / fa
+        else:
+            disc = np.sqrt(fb * fb - 4 * fa * d)
+            u = _filter_zeroes((-fb - disc) / (2 * fa), (-fb + disc) / (2 * fa))
+    if check is None:
+        return u, None
+    # Where the time function is nearly flat the root is ill conditioned:
+    # only Ts's own arithmetic reproduces Ts's answer there.
+    uc, rc = u[check], rows[:, check]
+    slope = uc * (uc * (3 * rc[_TA]) + 2 * rc[_TB]) + rc[_TC]
+    bad = bad | ~(slope >= rc[_SCALE]) | ~(uc >= -1e-9) | ~(uc <= 1 + 1e-9)
+    return u, check[bad]
+
+
+def _bezier(
+    tab: _Tables, kind: int, seg: np.ndarray, t: np.ndarray, derivative: bool
+) -> np.ndarray:
+    """Ts ``_EvalBezier`` on segments of one kind (tables already de-regressed)."""
+    rows = np.take(tab.seg, seg, axis=1)
+    if kind == _EXACT:
+        u = _exact_parameter(rows, t)
+    else:
+        u, redo = _fast_parameter(kind, rows, tab.risky[seg], t)
+        if redo is not None and redo.size:
+            u[redo] = _exact_parameter(rows[:, redo], t[redo])
+    # Ts clamps the parameter into [0, 1] (``_FindBezierParameter``).
+    np.clip(u, 0.0, 1.0, out=u)
+    va, vb, vc = rows[_VA], rows[_VB], rows[_VC]
+    if not derivative:
+        return u * (u * (u * va + vb) + vc) + rows[_VD]
+    with np.errstate(all="ignore"):
+        return (u * (u * (3 * va) + 2 * vb) + vc) / (
+            u * (u * (3 * rows[_TA]) + 2 * rows[_TB]) + rows[_TC]
+        )
+
+
+def _segments(tab: _Tables, sid: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Per sample, the global index of the last knot before ``t`` (Ts's lower bound, less 1).
+
+    Samples come grouped by spline id in increasing order.
+    """
+    if len(tab.count) == 1:
+        return np.searchsorted(tab.time[1 : tab.count[0] + 1], t, side="left")
+    seg = np.empty(t.shape, dtype=np.intp)
+    bounds = np.searchsorted(sid, np.arange(len(tab.count) + 1), side="left")
+    for s in np.flatnonzero(bounds[1:] > bounds[:-1]).tolist():
+        lo, hi = bounds[s], bounds[s + 1]
+        st = tab.start[s]
+        knots = tab.time[st + 1 : st + 1 + tab.count[s]]
+        seg[lo:hi] = np.searchsorted(knots, t[lo:hi], side="left") + st
+    return seg
+
+
+def _resolve_loops(
+    tab: _Tables, sid: np.ndarray, t: np.ndarray, derivative: bool
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """Ts ``_LoopResolver`` for extrapolating loops (Eval's post/at-time location).
+
+    Returns the time to evaluate at, then a value offset to add, a flag for
+    evaluating on the pre side and a flag for negating (each None if unused).
+    """
+    if not (tab.pre_loop.any() or tab.post_loop.any()):
+        return t, None, None, None
+    looping = (tab.pre_loop > 0) | (tab.post_loop > 0)
+    first = tab.first[sid]
+    last = tab.last[sid]
+    active = np.flatnonzero(looping[sid] & ((t < first) | (t >= last)))
+    if not active.size:
+        return t, None, None, None
+    t = t.copy()
+    s = sid[active]
+    tt = t[active]
+    f, lst = first[active], last[active]
+    is_pre = (tab.pre_loop[s] > 0) & (tt < f)
+    is_post = (tab.post_loop[s] > 0) & (tt >= lst) & (tt > f)
+    keep = is_pre | is_post
+    if not keep.all():
+        active, s, tt, f, lst, is_pre = (
+            active[keep], s[keep], tt[keep], f[keep], lst[keep], is_pre[keep]
+        )
+    span = lst - f
+    offset = np.where(is_pre, f - tt, tt - lst)
+    frac = offset / span
+    trunc = np.trunc(frac)
+    # At an exact iteration boundary the short side takes one hop less.
+    num_iters = trunc + ~((trunc == frac) & is_pre)
+    hop = np.where(is_pre, num_iters, -num_iters)
+    tt = tt + hop * span
+    mode = np.where(is_pre, tab.pre_loop[s], tab.post_loop[s])
+    value_offset = pre_side = negate = None
+    repeat = np.flatnonzero(mode == _REPEAT)
+    if not derivative and repeat.size:
+        value_offset = np.zeros_like(t)
+        rs = s[repeat]
+        rise = np.where(is_pre[repeat], tab.repeat_offset_pre[rs], tab.repeat_offset_post[rs])
+        value_offset[active[repeat]] = -hop[repeat] * rise
+    odd = np.flatnonzero((mode == _OSCILLATE) & (np.fmod(hop, 2) != 0))
+    if odd.size:
+        fo = f[odd]
+        tt[odd] = fo + (span[odd] - (tt[odd] - fo))
+        pre_side = np.zeros(t.shape, dtype=bool)
+        pre_side[active[odd]] = True
+        if derivative:
+            negate = pre_side
+    t[active] = tt
+    return t, value_offset, pre_side, negate
+
+
+def _at_knots(
+    tab: _Tables, seg: np.ndarray, pre: np.ndarray | None, derivative: bool
+) -> np.ndarray:
+    """Ts's rules for a time exactly at knot ``seg + 1`` (post side unless ``pre``)."""
+    k = seg + 1
+    prev_code = tab.code[seg]
+    if not derivative:
+        res = tab.value[k]
+        if pre is not None and pre.any():
+            pre_res = np.where(prev_code == _CODE_HELD, tab.value[seg], tab.pre_value[k])
+            res = np.where(pre, pre_res, res)
+        return res
+    own = tab.code[k]
+    # After the last knot, lin_slope holds the post-extrapolation slope.
+    res = np.where(own == _CODE_HELD, 0.0, np.where(
+        (own == _CODE_LINEAR) | (own == _CODE_AFTER), tab.lin_slope[k], tab.post_slope[k]))
+    if pre is not None and pre.any():
+        # Before the first knot, lin_slope holds the pre-extrapolation slope.
+        pre_res = np.where(prev_code == _CODE_HELD, 0.0, np.where(
+            (prev_code == _CODE_LINEAR) | (prev_code == _CODE_BEFORE),
+            tab.lin_slope[seg], tab.pre_slope[k]))
+        res = np.where(pre, pre_res, res)
+    return res
+
+
+def _eval_main(
+    tab: _Tables, sid: np.ndarray, t: np.ndarray, pre_side: np.ndarray | None, derivative: bool
+) -> np.ndarray:
+    """Ts ``_EvalMain`` on resolved times; every spline here has knots."""
+    seg = _segments(tab, sid, t)
+    case = tab.code[seg]
+    # The knot after the segment (a NaN pad after the last knot) equals t only at a knot.
+    at_knot = tab.time[seg + 1] == t
+    if at_knot.any():
+        case[at_knot] = _CASE_AT_KNOT
+    present = np.flatnonzero(np.bincount(case, minlength=_N_CASES)).tolist()
+    out = np.empty_like(t)
+    for c in present:
+        if len(present) == 1:
+            i, s, ti = slice(None), seg, t
+        else:
+            i = np.flatnonzero(case == c)
+            s, ti = seg[i], t[i]
+        if c == _CASE_AT_KNOT:
+            pre = None if pre_side is None else pre_side[i]
+            out[i] = _at_knots(tab, s, pre, derivative)
+        elif c == _CODE_HELD:
+            out[i] = 0.0 if derivative else tab.value[s]
+        elif c in (_CODE_LINEAR, _CODE_AFTER):
+            slope = tab.lin_slope[s]
+            out[i] = slope if derivative else tab.value[s] + slope * (ti - tab.time[s])
+        elif c == _CODE_BEFORE:
+            slope = tab.lin_slope[s]
+            k = s + 1
+            out[i] = slope if derivative else tab.pre_value[k] - slope * (tab.time[k] - ti)
+        else:
+            out[i] = _bezier(tab, c, s, ti, derivative)
+    return out
+
+
+def _evaluate_packed(tab: _Tables, sid: np.ndarray, t: np.ndarray, derivative: bool) -> np.ndarray:
+    if tab.count.all():
+        return _evaluate_knotted(tab, sid, t, derivative)
+    out = np.full(t.shape, np.nan)
+    has = np.flatnonzero(tab.count[sid] > 0)
+    if has.size:
+        out[has] = _evaluate_knotted(tab, sid[has], t[has], derivative)
+    return out
+
+
+def _evaluate_knotted(
+    tab: _Tables, sid: np.ndarray, t: np.ndarray, derivative: bool
+) -> np.ndarray:
+    rt, value_offset, pre_side, negate = _resolve_loops(tab, sid, t, derivative)
+    res = _eval_main(tab, sid, rt, pre_side, derivative)
+    if value_offset is not None:
+        res += value_offset
+    if negate is not None:
+        np.negative(res, out=res, where=negate)
+    return res
+
+
+# ----------------------------------------------------------------------------
+# Public API
+
+
+def _as_times(times: np.ndarray | float | Sequence[float]) -> np.ndarray:
+    return np.asarray(times, dtype=float)
+
+
+def evaluate(spline: Spline, times: np.ndarray | float | Sequence[float]) -> np.ndarray:
+    """Values at ``times`` (any shape), as ``pxr.Ts.Spline.Eval``; NaN for an empty spline."""
+    t = _as_times(times)
+    flat = t.ravel()
+    res = _evaluate_packed(_pack([spline]), np.zeros(flat.shape, dtype=np.intp), flat, False)
+    return res.reshape(t.shape)
+
+
+def evaluate_derivative(
+    spline: Spline, times: np.ndarray | float | Sequence[float]
+) -> np.ndarray:
+    """First derivatives (value per frame), as ``pxr.Ts.Spline.EvalDerivative``."""
+    t = _as_times(times)
+    flat = t.ravel()
+    res = _evaluate_packed(_pack([spline]), np.zeros(flat.shape, dtype=np.intp), flat, True)
+    return res.reshape(t.shape)
+
+
+def _evaluate_many(
+    splines: Sequence[Spline], times: np.ndarray | Sequence[float], derivative: bool
+) -> np.ndarray:
+    t = _as_times(times).ravel()
+    n = len(splines)
+    if n == 0:
+        return np.empty((0, t.size))
+    tab = _pack(splines)
+    sid = np.repeat(np.arange(n, dtype=np.intp), t.size)
+    res = _evaluate_packed(tab, sid, np.tile(t, n), derivative)
+    return res.reshape(n, t.size)
+
+
+def evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[float]) -> np.ndarray:
+    """Values of every spline on one time grid: shape ``(len(splines), len(times))``."""
+    return _evaluate_many(splines, times, False)
+
+
+def evaluate_many_derivative(
+    splines: Sequence[Spline], times: np.ndarray | Sequence[float]
+) -> np.ndarray:
+    """Derivatives of every spline on one time grid: shape ``(len(splines), len(times))``."""
+    return _evaluate_many(splines, times, True)
+
+
+# ----------------------------------------------------------------------------
+# Tangents for new knots
+
+
+def auto_tangents(knots: Sequence[Knot], index: int) -> Knot:
+    """``knots[index]`` with the tangents Ts's auto-ease gives it.
+
+    Follows ``Ts_TypedKnotData::_UpdateTangentAutoEase`` (Maya's "auto ease"):
+    each tangent is a third of the neighbouring interval wide; the slope is 0
+    at the first or last knot, at a dual-valued knot and at a local extremum,
+    otherwise an ease-weighted blend of the slopes to both neighbours, clamped
+    to three times either.  A side with no neighbour keeps its tangent, as in Ts.
+    """
+    knot = knots[index]
+    prev = knots[index - 1] if index > 0 else None
+    nxt = knots[index + 1] if index + 1 < len(knots) else None
+    changes: dict[str, float] = {}
+    if prev is None or nxt is None or knot.is_dual_valued:
+        if prev is not None:
+            changes.update(pre_tan_slope=0.0, pre_tan_width=(knot.time - prev.time) / 3)
+        if nxt is not None:
+            changes.update(post_tan_slope=0.0, post_tan_width=(nxt.time - knot.time) / 3)
+        return knot.with_(**changes)
+    prev_slope = (knot.value - prev.value) / (knot.time - prev.time)
+    next_slope = (nxt.left_value - knot.value) / (nxt.time - knot.time)
+    slope = 0.0
+    if prev_slope * next_slope > 0:
+        f = (knot.time - prev.time) / (nxt.time - prev.time)
+        u = f - 0.5
+        g = 0.5 + u * (0.5 + 2 * u * u)
+        slope = (1 - g) * prev_slope + g * next_slope
+        if next_slope > 0:
+            slope = min(slope, 3 * next_slope, 3 * prev_slope)
+        else:
+            slope = max(slope, 3 * next_slope, 3 * prev_slope)
+    return knot.with_(
+        pre_tan_slope=slope,
+        pre_tan_width=(knot.time - prev.time) / 3.0,
+        post_tan_slope=slope,
+        post_tan_width=(nxt.time - knot.time) / 3.0,
+    )

@@ -1,0 +1,133 @@
+"""Recipe files: JSON version 1 (shared spec ``recipe-format.md``, ``docs/recipe-format-notes.md``).
+
+Loading checks, in order: size and strict JSON (:mod:`recipe_editor.io.jsonload`),
+``format`` and ``version`` (older versions are upgraded through :data:`UPGRADES`,
+newer ones refused whole), the JSON Schema ``resources/schemas/recipe-v1.schema.json``
+(every structural problem, each with its JSON path), then the semantic rules of
+:func:`recipe_editor.core.recipe.check_recipe`. Every problem found is raised
+together as one :class:`LoadError`.
+
+Saving writes the spec's key order, two-space indentation and a trailing newline,
+atomically; saving an unchanged loaded file reproduces it byte for byte.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from typing import Any
+
+from recipe_editor.core.recipe_types import Filter, Fit, Ingredient, Recipe, Target
+from recipe_editor.io.atomic import atomic_write_text
+from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.jsonload import (
+    MAX_RECIPE_BYTES,
+    check_format_version,
+    format_json,
+    read_json,
+    schema_problems,
+)
+
+FORMAT = "animation-recipe"
+VERSION = 1
+SCHEMA = "recipe-v1.schema.json"
+
+#: ``UPGRADES[v]`` turns a version-``v`` recipe document into version ``v + 1``.
+#: Version 1 is the first, so there is nothing to upgrade yet; version 2 adds ``{1: fn}``.
+UPGRADES: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {}
+
+
+def load_recipe(path: str | os.PathLike[str]) -> Recipe:
+    """Read a recipe file, or raise :class:`LoadError` with every problem in it."""
+    obj = read_json(path, max_bytes=MAX_RECIPE_BYTES)
+    return recipe_from_json(obj, str(path))
+
+
+def recipe_from_json(obj: Any, file: str) -> Recipe:
+    """Build a :class:`Recipe` from parsed JSON, or raise :class:`LoadError` naming ``file``."""
+    obj = check_format_version(obj, file, fmt=FORMAT, current=VERSION, upgrades=UPGRADES)
+    problems = schema_problems(obj, SCHEMA, file)
+    if problems:
+        raise LoadError(problems)
+    recipe = Recipe(
+        name=obj["name"],
+        ingredients=tuple(_ingredient(i) for i in obj["ingredients"]),
+        character=obj.get("character", ""),
+        description=obj.get("description", ""),
+        metadata=obj.get("metadata", {}),
+    )
+    from recipe_editor.core.recipe import check_recipe
+
+    semantic = [Problem(file, where, message) for where, message in check_recipe(recipe)]
+    if semantic:
+        raise LoadError(semantic)
+    return recipe
+
+
+def _ingredient(obj: dict[str, Any]) -> Ingredient:
+    f = obj.get("filter")
+    filt = None
+    if f is not None:
+        order = f.get("order")
+        filt = Filter(type=f["type"], cutoff_period=float(f["cutoff_period"]),
+                      order=None if order is None else float(order))
+    return Ingredient(
+        name=obj["name"],
+        source=obj["source"],
+        targets=tuple(_target(t) for t in obj["targets"]),
+        filter=filt,
+    )
+
+
+def _target(obj: dict[str, Any]) -> Target:
+    fit = obj.get("fit")
+    return Target(
+        avar=obj["avar"],
+        scale=float(obj.get("scale", 1.0)),
+        offset=float(obj.get("offset", 0.0)),
+        shift=float(obj.get("shift", 0.0)),
+        fit=None if fit is None else Fit(r2=float(fit["r2"]), rms=float(fit["rms"])),
+    )
+
+
+def recipe_to_json(recipe: Recipe) -> dict[str, Any]:
+    """The JSON document of ``recipe``, keys in the spec's order."""
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": recipe.name,
+        "character": recipe.character,
+        "description": recipe.description,
+        "ingredients": [_ingredient_json(i) for i in recipe.ingredients],
+        "metadata": recipe.metadata,
+    }
+
+
+def _ingredient_json(ing: Ingredient) -> dict[str, Any]:
+    out: dict[str, Any] = {"name": ing.name, "source": ing.source}
+    if ing.filter is not None:
+        f: dict[str, Any] = {"type": ing.filter.type,
+                             "cutoff_period": float(ing.filter.cutoff_period)}
+        if ing.filter.order is not None:
+            f["order"] = float(ing.filter.order)
+        out["filter"] = f
+    out["targets"] = [_target_json(t) for t in ing.targets]
+    return out
+
+
+def _target_json(t: Target) -> dict[str, Any]:
+    out: dict[str, Any] = {"avar": t.avar, "scale": float(t.scale), "offset": float(t.offset),
+                           "shift": float(t.shift)}
+    if t.fit is not None:
+        out["fit"] = {"r2": float(t.fit.r2), "rms": float(t.fit.rms)}
+    return out
+
+
+def dump_recipe(recipe: Recipe) -> str:
+    """The canonical file text of ``recipe`` (what :func:`save_recipe` writes)."""
+    return format_json(recipe_to_json(recipe))
+
+
+def save_recipe(recipe: Recipe, path: str | os.PathLike[str]) -> None:
+    """Write ``recipe`` to ``path`` atomically (never a half-written file)."""
+    atomic_write_text(path, dump_recipe(recipe))

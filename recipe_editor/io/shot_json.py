@@ -1,0 +1,317 @@
+"""Shot files: JSON version 1 (``docs/shot-format.md``).
+
+Loading checks size and strict JSON, ``format`` and ``version`` (through
+:data:`UPGRADES`), the JSON Schema ``resources/schemas/shot-v1.schema.json``, and
+what a schema cannot say (start <= end, strictly increasing knot and sample
+times, as many baked values as times, unique avar names); every problem found is
+raised together as one :class:`LoadError`. Saving is canonical and atomic, so an
+unchanged loaded file is reproduced byte for byte.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.io.atomic import atomic_write_bytes
+from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.jsonload import (
+    MAX_SHOT_BYTES,
+    check_format_version,
+    format_json,
+    json_path,
+    load_schema,
+    range_text,
+    read_json,
+    schema_problems,
+    shown_value,
+    sort_problems,
+)
+
+FORMAT = "animation-shot"
+VERSION = 1
+SCHEMA = "shot-v1.schema.json"
+
+#: ``UPGRADES[v]`` turns a version-``v`` shot document into version ``v + 1`` (none yet).
+UPGRADES: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {}
+
+
+def load_shot_json(path: str | os.PathLike[str]) -> Shot:
+    """Read a shot JSON file, or raise :class:`LoadError` with every problem in it."""
+    obj = read_json(path, max_bytes=MAX_SHOT_BYTES)
+    return shot_from_json(obj, str(path))
+
+
+def shot_from_json(obj: Any, file: str) -> Shot:
+    """Build a :class:`Shot` from parsed JSON, or raise :class:`LoadError` naming ``file``."""
+    obj = check_format_version(obj, file, fmt=FORMAT, current=VERSION, upgrades=UPGRADES)
+    view, problems = _schema_view(obj, file)
+    problems += schema_problems(view, SCHEMA, file)
+    problems += _rule_problems(obj, file)
+    if problems:
+        raise LoadError(sort_problems(problems, obj))
+    start, end = obj["frame_range"]
+    avars: dict[str, Spline | BakedAvar] = {}
+    for a in obj["avars"]:
+        avars[a["name"]] = _spline(a["spline"]) if "spline" in a else _baked(a["baked"])
+    return Shot(
+        fps=float(obj["fps"]),
+        start=float(start),
+        end=float(end),
+        character=obj.get("character", ""),
+        avars=avars,
+        loop=obj.get("loop", False),
+        metadata=obj.get("metadata", {}),
+        name=obj.get("name", ""),
+    )
+
+
+def _number_list_problems(values: list[Any], defname: str, where: list[str | int],
+                          file: str) -> list[Problem]:
+    """The schema's verdict on each item of a baked list, computed in bulk.
+
+    Same messages as the schema gives, but numpy does the range check: jsonschema
+    takes minutes over the millions of samples a baked avar can hold.
+    """
+    node = load_schema(SCHEMA)["$defs"][defname]
+    out: list[Problem] = []
+    numeric = np.fromiter((type(v) is float or type(v) is int for v in values), dtype=bool,
+                          count=len(values))
+    for i in np.flatnonzero(~numeric).tolist():
+        out.append(Problem(file, json_path([*where, i]),
+                           f"must be a number, got {shown_value(values[i])}"))
+    arr = np.array([v if ok else 0.0 for v, ok in zip(values, numeric.tolist(), strict=True)],
+                   dtype=float)
+    outside = numeric & ~((arr >= node["minimum"]) & (arr <= node["maximum"]))
+    for i in np.flatnonzero(outside).tolist():
+        out.append(Problem(file, json_path([*where, i]),
+                           f"{shown_value(values[i])} is out of range: must be {range_text(node)}"))
+    if len(out) > 20:
+        out = [*out[:20], Problem(file, json_path(where), f"... and {len(out) - 20} more bad "
+                                  "numbers in this list")]
+    return out
+
+
+_KNOT_KEYS = frozenset(("time", "value", "pre_value", "interp", "pre_tangent", "post_tangent"))
+_TANGENT_KEYS = frozenset(("width", "slope"))
+_INTERPS = ("held", "linear", "curve")
+
+
+def _in(v: Any, lo: float, hi: float) -> bool:
+    return (type(v) is float or type(v) is int) and lo <= v <= hi
+
+
+def _knot_checker() -> Any:
+    """A predicate true only for knots the schema accepts (it may say no to some it accepts)."""
+    defs = load_schema(SCHEMA)["$defs"]
+    t_lo, t_hi = defs["time"]["minimum"], defs["time"]["maximum"]
+    v_lo, v_hi = defs["value"]["minimum"], defs["value"]["maximum"]
+    w_lo, w_hi = defs["width"]["minimum"], defs["width"]["maximum"]
+
+    def tangent_ok(tan: Any) -> bool:
+        return (type(tan) is dict and tan.keys() <= _TANGENT_KEYS
+                and ("width" not in tan or _in(tan["width"], w_lo, w_hi))
+                and ("slope" not in tan or _in(tan["slope"], v_lo, v_hi)))
+
+    def knot_ok(k: Any) -> bool:
+        return (type(k) is dict and k.keys() <= _KNOT_KEYS
+                and _in(k.get("time"), t_lo, t_hi) and _in(k.get("value"), v_lo, v_hi)
+                and ("pre_value" not in k or _in(k["pre_value"], v_lo, v_hi))
+                and ("interp" not in k or (type(k["interp"]) is str and k["interp"] in _INTERPS))
+                and ("pre_tangent" not in k or tangent_ok(k["pre_tangent"]))
+                and ("post_tangent" not in k or tangent_ok(k["post_tangent"])))
+
+    return knot_ok
+
+
+def _knot_problems(knots: list[Any], where: tuple[str | int, ...], file: str) -> list[Problem]:
+    """The schema's problems with each knot, validating only those a quick check doubts.
+
+    A shot can hold hundreds of thousands of knots; jsonschema needs ~50 us for each.
+    """
+    knot_ok = _knot_checker()
+    out: list[Problem] = []
+    for k, knot in enumerate(knots):
+        if not knot_ok(knot):
+            out += schema_problems(knot, SCHEMA, file, definition="knot", prefix=(*where, k))
+    return out
+
+
+def _schema_view(obj: dict[str, Any], file: str) -> tuple[dict[str, Any], list[Problem]]:
+    """``obj`` with knot and sample lists emptied for the schema, and those lists' problems."""
+    avars = obj.get("avars")
+    if not isinstance(avars, list):
+        return obj, []
+    problems: list[Problem] = []
+    view = []
+    for i, a in enumerate(avars):
+        s = a.get("spline") if isinstance(a, dict) else None
+        if isinstance(s, dict) and isinstance(s.get("knots"), list):
+            problems += _knot_problems(s["knots"], ("avars", i, "spline", "knots"), file)
+            a = {**a, "spline": {**s, "knots": []}}
+        b = a.get("baked") if isinstance(a, dict) else None
+        if isinstance(b, dict):
+            b = dict(b)
+            for key, defname in (("times", "time"), ("values", "value")):
+                if isinstance(b.get(key), list):
+                    problems += _number_list_problems(b[key], defname,
+                                                      ["avars", i, "baked", key], file)
+                    b[key] = []
+            a = {**a, "baked": b}
+        view.append(a)
+    return {**obj, "avars": view}, problems
+
+
+def _is_num(v: Any) -> bool:
+    return type(v) is float or type(v) is int
+
+
+def _rule_problems(obj: dict[str, Any], file: str) -> list[Problem]:
+    """The rules the schema cannot express, checked wherever the structure allows."""
+    out: list[Problem] = []
+    fr = obj.get("frame_range")
+    if isinstance(fr, list) and len(fr) == 2 and all(_is_num(v) for v in fr) and fr[0] > fr[1]:
+        out.append(Problem(file, "$.frame_range",
+                           f"start {fr[0]!r} is after end {fr[1]!r} (start <= end)"))
+    avars = obj.get("avars")
+    if not isinstance(avars, list):
+        return out
+    first: dict[str, int] = {}
+    for i, a in enumerate(avars):
+        if not isinstance(a, dict):
+            continue
+        name = a.get("name")
+        if isinstance(name, str):
+            if name in first:
+                out.append(Problem(file, f"$.avars[{i}].name",
+                                   f"duplicate avar name {name!r} "
+                                   f"(first at $.avars[{first[name]}])"))
+            else:
+                first[name] = i
+        spline = a.get("spline")
+        if isinstance(spline, dict) and isinstance(spline.get("knots"), list):
+            times = [(k, kn.get("time")) for k, kn in enumerate(spline["knots"])
+                     if isinstance(kn, dict) and _is_num(kn.get("time"))]
+            for (_, t0), (k, t1) in itertools.pairwise(times):
+                if not t1 > t0:
+                    out.append(Problem(file, f"$.avars[{i}].spline.knots[{k}].time",
+                                       f"knot times must increase strictly ({t1!r} after {t0!r})"))
+        baked = a.get("baked")
+        if isinstance(baked, dict):
+            t, v = baked.get("times"), baked.get("values")
+            if isinstance(t, list) and isinstance(v, list) and len(t) != len(v):
+                out.append(Problem(file, f"$.avars[{i}].baked.values",
+                                   f"{len(v)} values for {len(t)} times (need one value per time)"))
+            if isinstance(t, list) and all(_is_num(x) for x in t) and len(t) > 1:
+                bad = np.flatnonzero(np.diff(np.asarray(t, dtype=float)) <= 0)
+                out.extend(Problem(file, json_path(["avars", i, "baked", "times", int(j) + 1]),
+                                   f"sample times must increase strictly "
+                                   f"({t[j + 1]!r} after {t[j]!r})") for j in bad[:20])
+                if bad.size > 20:
+                    out.append(Problem(file, f"$.avars[{i}].baked.times",
+                                       f"... and {bad.size - 20} more times out of order"))
+    return out
+
+
+def _extrap(obj: dict[str, Any] | None) -> Extrapolation:
+    if obj is None:
+        return Extrapolation()
+    return Extrapolation(ExtrapMode(obj["mode"]), float(obj.get("slope", 0.0)))
+
+
+def _spline(obj: dict[str, Any]) -> Spline:
+    knots = []
+    for k in obj["knots"]:
+        pre = k.get("pre_tangent", {})
+        post = k.get("post_tangent", {})
+        pv = k.get("pre_value")
+        knots.append(Knot(
+            time=float(k["time"]), value=float(k["value"]),
+            pre_value=None if pv is None else float(pv),
+            next_interp=Interp(k.get("interp", "curve")),
+            pre_tan_width=float(pre.get("width", 0.0)), pre_tan_slope=float(pre.get("slope", 0.0)),
+            post_tan_width=float(post.get("width", 0.0)),
+            post_tan_slope=float(post.get("slope", 0.0)),
+        ))
+    return Spline(tuple(knots), _extrap(obj.get("pre_extrapolation")),
+                  _extrap(obj.get("post_extrapolation")))
+
+
+def _baked(obj: dict[str, Any]) -> BakedAvar:
+    return BakedAvar(np.asarray(obj["times"], dtype=float), np.asarray(obj["values"], dtype=float))
+
+
+# ---------------------------------------------------------------- writing
+
+
+def _extrap_json(e: Extrapolation) -> dict[str, Any]:
+    mode = ExtrapMode(e.mode)
+    out: dict[str, Any] = {"mode": mode.value}
+    if mode is ExtrapMode.SLOPED:
+        out["slope"] = float(e.slope)
+    return out
+
+
+def _knot_json(k: Knot) -> dict[str, Any]:
+    out: dict[str, Any] = {"time": float(k.time), "value": float(k.value)}
+    if k.pre_value is not None:
+        out["pre_value"] = float(k.pre_value)
+    out["interp"] = Interp(k.next_interp).value
+    out["pre_tangent"] = {"width": float(k.pre_tan_width), "slope": float(k.pre_tan_slope)}
+    out["post_tangent"] = {"width": float(k.post_tan_width), "slope": float(k.post_tan_slope)}
+    return out
+
+
+def spline_to_json(spline: Spline) -> dict[str, Any]:
+    """The ``spline`` object of an avar entry."""
+    return {
+        "pre_extrapolation": _extrap_json(spline.pre_extrap),
+        "post_extrapolation": _extrap_json(spline.post_extrap),
+        "knots": [_knot_json(k) for k in spline.knots],
+    }
+
+
+def shot_to_json(shot: Shot) -> dict[str, Any]:
+    """The JSON document of ``shot``, keys in the documented order."""
+    avars = []
+    for name, avar in shot.avars.items():
+        if isinstance(avar, BakedAvar):
+            avars.append({"name": name, "baked": {"times": avar.times.tolist(),
+                                                  "values": avar.values.tolist()}})
+        else:
+            avars.append({"name": name, "spline": spline_to_json(avar)})
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": shot.name,
+        "character": shot.character,
+        "fps": float(shot.fps),
+        "frame_range": [float(shot.start), float(shot.end)],
+        "loop": bool(shot.loop),
+        "avars": avars,
+        "metadata": shot.metadata,
+    }
+
+
+def dump_shot(shot: Shot) -> str:
+    """The canonical file text of ``shot`` (what :func:`save_shot_json` writes)."""
+    return format_json(shot_to_json(shot))
+
+
+def save_shot_json(shot: Shot, path: str | os.PathLike[str]) -> None:
+    """Write ``shot`` as JSON to ``path`` atomically.
+
+    Raises ``ValueError`` (writing nothing) when the file would be over the 50 MB a
+    shot JSON may have, since it could not be opened again; ``.usdc`` has no limit.
+    """
+    data = dump_shot(shot).encode("utf-8")
+    if len(data) > MAX_SHOT_BYTES:
+        raise ValueError(f"{path}: this shot is {len(data) / 2**20:.1f} MB as JSON, over the "
+                         f"{MAX_SHOT_BYTES // 2**20} MB a shot file may have; save it as .usdc")
+    atomic_write_bytes(path, data)

@@ -1,0 +1,401 @@
+"""Shots as OpenUSD stages (``.usda``, ``.usdc``, ``.usd``).
+
+Avar ``spine3.rz`` is the double attribute ``rz`` on prim ``<default prim>/spine3``;
+``fins/left.ry`` is ``ry`` on ``<default prim>/fins/left``. A keyframed avar is an
+attribute spline (``Ts``, knot for knot), a baked one time samples. The stage's
+``timeCodesPerSecond`` is the frame rate and its start/end time codes the frame
+range. Everything else a shot holds (name, character, loop, avar order, metadata)
+goes in the layer's ``customLayerData["recipe_editor"]`` so JSON -> USD -> JSON
+is lossless; a stage written by another tool reads without it.
+
+Joint names USD prim names cannot hold (``Ear2.L``) are escaped reversibly by
+:func:`joint_to_prim_name` (see ``docs/shot-format.md``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.spline import Interp, Spline
+from recipe_editor.io.atomic import atomic_write_via
+from recipe_editor.io.errors import LoadError, Problem
+
+#: Key of our dictionary in the layer's customLayerData.
+CUSTOM_KEY = "recipe_editor"
+#: Default prim name when the shot has no (nameable) character.
+FALLBACK_ROOT = "character"
+
+_ESCAPE = re.compile(r"_x([0-9A-F]{4}|[0-9A-F]{6})_")
+_PLAIN = re.compile(r"[A-Za-z0-9_]")
+
+
+def joint_to_prim_name(joint: str) -> str:
+    """A valid USD prim name for one joint-path segment; :func:`prim_name_to_joint` undoes it.
+
+    Letters, digits and ``_`` stay as they are; any other character (and a leading
+    digit) becomes ``_xHHHH_`` (its code point in 4 or 6 upper-case hex digits), so
+    ``Ear2.L`` -> ``Ear2_x002E_L``. An ``_`` that already starts such a sequence is
+    itself escaped (``_x005F_``) so the mapping is one-to-one.
+    """
+    if not joint:
+        raise ValueError("an empty joint name has no USD prim name")
+    out = []
+    for i, ch in enumerate(joint):
+        if (ch == "_" and _ESCAPE.match(joint, i)) or not _PLAIN.fullmatch(ch) or (
+                i == 0 and ch.isdigit()):
+            cp = ord(ch)
+            out.append(f"_x{cp:04X}_" if cp <= 0xFFFF else f"_x{cp:06X}_")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
+def prim_name_to_joint(prim_name: str) -> str:
+    """The joint name :func:`joint_to_prim_name` made ``prim_name`` from."""
+    return _ESCAPE.sub(lambda m: chr(int(m.group(1), 16)), prim_name)
+
+
+def _split_avar(name: str) -> tuple[list[str], str]:
+    joint, dot, attr = name.rpartition(".")
+    if not dot or not joint or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", attr):
+        raise ValueError(f"avar {name!r} is not of the form joint.attr or group/joint.attr")
+    segments = joint.split("/")
+    if any(not s for s in segments):
+        raise ValueError(f"avar {name!r} has an empty joint path segment")
+    return segments, attr
+
+
+# ---------------------------------------------------------------- writing
+
+
+def write_usd(shot: Shot, path: str | os.PathLike[str]) -> None:
+    """Write ``shot`` as an OpenUSD stage, format by extension, atomically.
+
+    Raises ``ValueError`` for an avar name that is not ``joint.attr``.
+    """
+    from pxr import Sdf, Usd, Vt
+
+    from recipe_editor.io.ts_convert import to_ts
+
+    suffix = Path(path).suffix.lower()
+    layer = Sdf.Layer.CreateAnonymous(f"shot{suffix}")
+    stage = Usd.Stage.Open(layer)
+    root_name = joint_to_prim_name(shot.character) if shot.character else FALLBACK_ROOT
+    root = stage.DefinePrim(Sdf.Path.absoluteRootPath.AppendChild(root_name))
+    stage.SetDefaultPrim(root)
+    stage.SetTimeCodesPerSecond(float(shot.fps))
+    stage.SetFramesPerSecond(float(shot.fps))
+    stage.SetStartTimeCode(float(shot.start))
+    stage.SetEndTimeCode(float(shot.end))
+    for name, avar in shot.avars.items():
+        segments, attr_name = _split_avar(name)
+        prim_path = root.GetPath()
+        for seg in segments:
+            prim_path = prim_path.AppendChild(joint_to_prim_name(seg))
+        prim = stage.DefinePrim(prim_path)
+        attr = prim.CreateAttribute(attr_name, Sdf.ValueTypeNames.Double, custom=True)
+        if isinstance(avar, BakedAvar):
+            # Straight to the layer: 2-3x faster than attr.Set for a million samples.
+            attr_path = attr.GetPath()
+            with Sdf.ChangeBlock():
+                for t, v in zip(avar.times.tolist(), avar.values.tolist(), strict=True):
+                    layer.SetTimeSample(attr_path, t, v)
+        else:
+            attr.SetSpline(to_ts(avar))
+            hidden = _hidden_tangents(avar)
+            if hidden:
+                attr.SetCustomDataByKey(f"{CUSTOM_KEY}:tangents", json.dumps(hidden))
+    layer.customLayerData = {CUSTOM_KEY: {
+        "format": "animation-shot",
+        "version": 1,
+        "name": shot.name,
+        "character": shot.character,
+        "loop": bool(shot.loop),
+        "avars": Vt.StringArray(list(shot.avars)),
+        "metadata_json": json.dumps(shot.metadata, ensure_ascii=False, allow_nan=False),
+    }}
+    atomic_write_via(path, lambda tmp: _export(layer, tmp), suffix=suffix)
+
+
+def _export(layer: Any, tmp: str) -> None:
+    from pxr import Tf
+
+    # Exporting splines warns about deprecated inner loops (which we never author) and
+    # about the crate version splines need; neither is the user's concern.
+    with Tf.DiagnosticTrap() as trap:
+        ok = layer.Export(tmp)
+        trap.ClearWarnings()
+        trap.ClearStatuses()
+    if not ok:
+        raise OSError(f"OpenUSD could not write {tmp}")
+
+
+def _hidden_tangents(spline: Spline) -> list[list[Any]]:
+    """Tangents ``.usda`` text drops (those of non-curve segments), to keep them anyway.
+
+    Ts does not evaluate them, but an animator who flips a segment back to curve
+    expects the old tangent back; each entry is ``[time, "pre"|"post", width, slope]``.
+    """
+    out: list[list[Any]] = []
+    prev_curve = True
+    for k in spline.knots:
+        if not prev_curve and (k.pre_tan_width or k.pre_tan_slope):
+            out.append([k.time, "pre", k.pre_tan_width, k.pre_tan_slope])
+        curve = Interp(k.next_interp) is Interp.CURVE
+        if not curve and (k.post_tan_width or k.post_tan_slope):
+            out.append([k.time, "post", k.post_tan_width, k.post_tan_slope])
+        prev_curve = curve
+    return out
+
+
+def _restore_tangents(spline: Spline, hidden: Any) -> Spline:
+    """``spline`` with the tangents :func:`_hidden_tangents` saved put back where Ts lost them."""
+    if not isinstance(hidden, list):
+        raise ValueError("saved tangents are not a list")
+    knots = list(spline.knots)
+    index = {k.time: i for i, k in enumerate(knots)}
+    for entry in hidden:
+        t, side, width, slope = entry
+        i = index.get(float(t))
+        if i is None or side not in ("pre", "post"):
+            raise ValueError(f"saved tangent {entry!r} matches no knot")
+        k = knots[i]
+        if side == "pre" and not (k.pre_tan_width or k.pre_tan_slope):
+            knots[i] = k.with_(pre_tan_width=float(width), pre_tan_slope=float(slope))
+        elif side == "post" and not (k.post_tan_width or k.post_tan_slope):
+            knots[i] = k.with_(post_tan_width=float(width), post_tan_slope=float(slope))
+    return spline.with_knots(knots)
+
+
+# ---------------------------------------------------------------- reading
+
+
+def read_usd(path: str | os.PathLike[str]) -> Shot:
+    """Read a shot from an OpenUSD file, or raise :class:`LoadError` with every problem."""
+    from pxr import Tf, Ts
+
+    # Ts warns on reading splines about features we never use (inner loops); errors
+    # still raise and become Problems. The crate reader re-authors knots under the
+    # current anti-regression mode, which would shorten wide tangents: read them as stored.
+    with Tf.DiagnosticTrap() as trap, Ts.AntiRegressionAuthoringSelector(Ts.AntiRegressionNone):
+        try:
+            return _read_usd(path)
+        finally:
+            trap.ClearWarnings()
+            trap.ClearStatuses()
+
+
+def _read_usd(path: str | os.PathLike[str]) -> Shot:
+    file = str(path)
+    p = Path(path)
+    if not p.exists():
+        raise LoadError(Problem(file, "", "no such file"))
+    if p.is_dir():
+        raise LoadError(Problem(file, "", "is a directory, not a file"))
+    from recipe_editor.io.jsonload import MAX_SHOT_BYTES
+
+    size = p.stat().st_size
+    if size > MAX_SHOT_BYTES:
+        # The same limit as a JSON shot, checked before OpenUSD reads a byte.
+        mb = 1024 * 1024
+        raise LoadError(Problem(file, "", f"file is {size / mb:.3g} MB, over the "
+                                f"{MAX_SHOT_BYTES / mb:.3g} MB limit for a shot"))
+    stage = _open(file)
+    root = stage.GetDefaultPrim()
+    if not root or not root.IsValid():
+        raise LoadError(Problem(file, "", "the stage has no default prim (the shot's avars "
+                                "live under it; set defaultPrim in the layer metadata)"))
+    problems: list[Problem] = []
+    info = _custom_info(stage, file, problems)
+    found = _collect_avars(root, file, problems)
+    order = info.get("avars")
+    avars: dict[str, Spline | BakedAvar] = {}
+    if order is not None:
+        for name in order:
+            if name in found:
+                avars[name] = found.pop(name)
+            else:
+                problems.append(Problem(file, "", f"avar {name!r} is listed in customLayerData "
+                                        "but its attribute is missing"))
+    avars.update(found)
+    if problems:
+        raise LoadError(problems)
+    fps = float(stage.GetTimeCodesPerSecond())
+    if not 0 < fps <= 1000:
+        problems.append(Problem(file, "", f"timeCodesPerSecond {fps!r} is out of range: "
+                                "must be in (0, 1000]"))
+    start, end = float(stage.GetStartTimeCode()), float(stage.GetEndTimeCode())
+    if not stage.HasAuthoredTimeCodeRange():
+        start, end = _range_of(avars)
+    for label, t in (("startTimeCode", start), ("endTimeCode", end)):
+        bad = _out_of_range(label, [t], "time")
+        if bad:
+            problems.append(Problem(file, "", bad))
+    if start > end:
+        problems.append(Problem(file, "", f"startTimeCode {start!r} is after "
+                                f"endTimeCode {end!r}"))
+    if problems:
+        raise LoadError(problems)
+    return Shot(fps=fps, start=start, end=end,
+                character=info.get("character", prim_name_to_joint(root.GetName())),
+                avars=avars, loop=bool(info.get("loop", False)),
+                metadata=info.get("metadata", {}), name=info.get("name", p.stem))
+
+
+def _open(file: str) -> Any:
+    from pxr import Sdf, Tf, Usd
+
+    try:
+        # An anonymous copy: the layer registry never hands back a stale cached layer
+        # when the same path was rewritten since it was last opened.
+        layer = Sdf.Layer.OpenAsAnonymous(file)
+    except Tf.ErrorException as exc:
+        raise LoadError(Problem(file, "", f"not a readable OpenUSD file: {_first_line(exc)}")
+                        ) from None
+    if layer is None:
+        raise LoadError(Problem(file, "", "not a readable OpenUSD file"))
+    try:
+        return Usd.Stage.Open(layer)
+    except Tf.ErrorException as exc:
+        raise LoadError(Problem(file, "", f"cannot compose the OpenUSD stage: "
+                                f"{_first_line(exc)}")) from None
+
+
+def _first_line(exc: Exception) -> str:
+    """The commentary of the first Tf error in ``exc``, on one short line."""
+    try:
+        text = " ".join(str(exc).split())
+    except UnicodeDecodeError:
+        # Tf quotes the offending bytes of the file in its message, and they need not be UTF-8.
+        return "it holds bytes that are not UTF-8 text"
+    m = re.search(r" : '(.*?)'(?: Error in |$)", text)
+    text = m.group(1) if m else text
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def _custom_info(stage: Any, file: str, problems: list[Problem]) -> dict[str, Any]:
+    data = stage.GetRootLayer().customLayerData.get(CUSTOM_KEY)
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        problems.append(Problem(file, "", f"customLayerData[{CUSTOM_KEY!r}] is not a dictionary"))
+        return {}
+    info: dict[str, Any] = {}
+    for key in ("name", "character"):
+        if key in data:
+            if isinstance(data[key], str):
+                info[key] = data[key]
+            else:
+                problems.append(Problem(file, "", f"customLayerData {key!r} is not a string"))
+    if "loop" in data:
+        info["loop"] = bool(data["loop"])
+    if "avars" in data:
+        info["avars"] = [str(n) for n in data["avars"]]
+    if "metadata_json" in data:
+        try:
+            meta = json.loads(str(data["metadata_json"]))
+        except json.JSONDecodeError as exc:
+            problems.append(Problem(file, "", f"customLayerData metadata_json is not JSON: {exc}"))
+        else:
+            if isinstance(meta, dict):
+                info["metadata"] = meta
+            else:
+                problems.append(Problem(file, "", "customLayerData metadata_json is not an object"))
+    return info
+
+
+def _collect_avars(root: Any, file: str, problems: list[Problem]) -> dict[str, Spline | BakedAvar]:
+    """Every avar under ``root``: attributes holding a spline, time samples, or declared double."""
+    from pxr import Usd
+
+    from recipe_editor.io.ts_convert import from_ts
+
+    found: dict[str, Spline | BakedAvar] = {}
+    root_path = root.GetPath()
+    for prim in Usd.PrimRange(root):
+        if prim == root:
+            continue
+        rel = prim.GetPath().MakeRelativePath(root_path).pathString.split("/")
+        joint = "/".join(prim_name_to_joint(s) for s in rel)
+        for attr in prim.GetAuthoredAttributes():
+            has_spline = attr.HasSpline()
+            n_samples = attr.GetNumTimeSamples()
+            type_name = str(attr.GetTypeName())
+            if not has_spline and n_samples == 0 and not (attr.IsCustom() and
+                                                          type_name == "double"):
+                continue
+            where = str(attr.GetPath())
+            if type_name != "double":
+                problems.append(Problem(file, where, f"attribute is {type_name}; an avar must be "
+                                        "a double"))
+                continue
+            name = f"{joint}.{attr.GetName()}"
+            if has_spline:
+                try:
+                    spline = from_ts(attr.GetSpline())
+                    hidden = attr.GetCustomDataByKey(f"{CUSTOM_KEY}:tangents")
+                    if hidden is not None:
+                        spline = _restore_tangents(spline, json.loads(str(hidden)))
+                    bad = _spline_out_of_range(spline)
+                    if bad:
+                        problems.append(Problem(file, where, bad))
+                        continue
+                    found[name] = spline
+                except (ValueError, TypeError) as exc:
+                    problems.append(Problem(file, where, f"spline cannot be read: {exc}"))
+            else:
+                times = np.asarray(attr.GetTimeSamples(), dtype=float)
+                values = np.asarray([attr.Get(t) for t in times.tolist()], dtype=float)
+                if not np.all(np.isfinite(values)):
+                    problems.append(Problem(file, where, "a time sample is not a finite number"))
+                    continue
+                bad = (_out_of_range("sample time", times, "time")
+                       or _out_of_range("sample value", values, "value"))
+                if bad:
+                    problems.append(Problem(file, where, bad))
+                    continue
+                found[name] = BakedAvar(times, values)
+    return found
+
+
+def _out_of_range(label: str, values: Any, defname: str) -> str | None:
+    """A message for the first of ``values`` outside the shot schema's ``$defs/<defname>``
+    range (NaN and infinities included), or ``None``: USD holds what JSON would refuse."""
+    from recipe_editor.io.jsonload import load_schema, range_text
+
+    node = load_schema("shot-v1.schema.json")["$defs"][defname]
+    arr = np.asarray(values, dtype=float).reshape(-1)
+    bad = np.flatnonzero(~((arr >= node["minimum"]) & (arr <= node["maximum"])))
+    if bad.size == 0:
+        return None
+    return f"{label} {float(arr[bad[0]])!r} is out of range: must be {range_text(node)}"
+
+
+def _spline_out_of_range(spline: Spline) -> str | None:
+    """The first knot or extrapolation number of ``spline`` a shot JSON file could not hold."""
+    from recipe_editor.core.spline import ExtrapMode
+
+    ks = spline.knots
+    slopes = [e.slope for e in (spline.pre_extrap, spline.post_extrap)
+              if e.mode is ExtrapMode.SLOPED]
+    return (_out_of_range("knot time", [k.time for k in ks], "time")
+            or _out_of_range("knot value", [k.value for k in ks]
+                             + [k.pre_value for k in ks if k.pre_value is not None], "value")
+            or _out_of_range("tangent slope", [s for k in ks for s in (k.pre_tan_slope,
+                                                                       k.post_tan_slope)], "value")
+            or _out_of_range("tangent width", [w for k in ks for w in (k.pre_tan_width,
+                                                                       k.post_tan_width)], "width")
+            or _out_of_range("extrapolation slope", slopes, "value"))
+
+
+def _range_of(avars: dict[str, Spline | BakedAvar]) -> tuple[float, float]:
+    times = [t for a in avars.values()
+             for t in (a.times.tolist() if isinstance(a, BakedAvar) else [k.time for k in a.knots])]
+    return (min(times), max(times)) if times else (0.0, 0.0)

@@ -1,0 +1,657 @@
+"""The 3D chain view: the character's joints, bones and body, posed at the current frame.
+
+The view follows the document: it poses the rig by forward kinematics from the
+document's evaluated avars and moves its existing actors' points in place.  Every
+event only marks the pose stale and arms one zero-delay single-shot timer, so a burst
+of events during a knot drag costs one pose update and one render, and the render
+(10-50 ms on Mesa's software GL) runs after the curve editor has repainted.
+
+VTK (through a pyvista ``Plotter``) renders off screen into real OpenGL and the
+widget paints the pixels, so the main window stays a plain raster window; the mouse
+orbits, pans and zooms through a VTK interactor fed with the widget's mouse events.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+import pyvista as pv
+from PySide6 import QtCore, QtGui, QtWidgets
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTerrain
+from vtkmodules.vtkRenderingUI import vtkGenericRenderWindowInteractor
+
+from recipe_editor.core.body import body_mesh
+from recipe_editor.core.rig import Rig, avar_names, forward_kinematics
+from recipe_editor.io.errors import LoadError
+from recipe_editor.io.rig_json import find_rig
+from recipe_editor.qt.timeline import NEUTRAL_COLOR, chain_colors
+
+#: Background gradient (bottom, top): the dark of the curve editor's plot, lifted a little.
+BACKGROUND = ("#1a1c20", "#2e323a")
+FLOOR_COLOR = "#454b56"
+BONE_COLOR = "#c8ccd4"
+BODY_COLOR = "#7f9bb3"
+LABEL_COLOR = "#a0a6b0"
+#: Source joints are drawn this much larger than their rig radius, targets at it.
+SOURCE_SCALE = 1.35
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+#: The VTK interactor's press / release events for each Qt mouse button.
+_BUTTON_EVENTS = {
+    QtCore.Qt.MouseButton.LeftButton: ("LeftButtonPressEvent", "LeftButtonReleaseEvent"),
+    QtCore.Qt.MouseButton.MiddleButton: ("MiddleButtonPressEvent", "MiddleButtonReleaseEvent"),
+    QtCore.Qt.MouseButton.RightButton: ("RightButtonPressEvent", "RightButtonReleaseEvent"),
+}
+_SOFTWARE_GL = ("llvmpipe", "softpipe", "swrast", "software rasterizer", "swiftshader")
+
+
+def _hex_rgb(color: str) -> np.ndarray:
+    c = QtGui.QColor(color)
+    return np.array([c.red(), c.green(), c.blue()], dtype=np.uint8)
+
+
+def _vtk_faces(faces: np.ndarray) -> np.ndarray:
+    """Faces as VTK's flat ``[n, i0, ..., n, ...]`` array, from (m, k) or already flat."""
+    f = np.asarray(faces)
+    if f.ndim == 2:
+        return np.hstack([np.full((f.shape[0], 1), f.shape[1]), f]).astype(np.int64).ravel()
+    return f.astype(np.int64).ravel()
+
+
+def joint_roles(document: Any, rig: Rig) -> list[str]:
+    """Display colour of each rig joint: the source colour for a joint whose avar is an
+    ingredient's source, the ingredient's ramp colour for a target's joint, else neutral."""
+    colors = [NEUTRAL_COLOR] * len(rig.joints)
+    recipe = document.recipe
+    ingredients = list(recipe.ingredients) if recipe is not None else []
+
+    def joint_of(avar: str) -> int | None:
+        name = avar.rsplit(".", 1)[0].rsplit("/", 1)[-1]
+        try:
+            return rig.index(name)
+        except KeyError:
+            return None
+
+    assigned: set[int] = set()
+    for ing in ingredients:
+        ramp = chain_colors(len(ing.targets) + 1)
+        for k, tgt in enumerate(ing.targets):
+            j = joint_of(tgt.avar)
+            if j is not None and j not in assigned:
+                colors[j] = ramp[k + 1]
+                assigned.add(j)
+    # A source wins over a target role: it is the joint the animator hand-animates.
+    for ing in ingredients:
+        j = joint_of(ing.source)
+        if j is not None:
+            colors[j] = chain_colors(1)[0]
+    return colors
+
+
+class ChainView(QtWidgets.QWidget):
+    """A pyvistaqt 3D view of ``document``'s rig posed at ``document.frame``.
+
+    ``render_count`` counts finished renders; ``joint_positions()`` is the current pose.
+    Call ``shutdown()`` (or close the widget) before the application quits.
+    """
+
+    def __init__(self, document: Any, parent: QtWidgets.QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.render_count = 0
+        #: Milliseconds the last pose update took (sampling, FK, body, points).
+        self.last_update_ms = 0.0
+        #: Milliseconds the last render took (VTK render and pixel read-back).
+        self.last_render_ms = 0.0
+        self._doc: Any = None
+        self._rig: Rig | None = None
+        self._names: list[str] = []
+        self._name_set: set[str] = set()
+        self._pose_stale = True
+        self._positions = np.zeros((0, 3))
+        self._closed = False
+        self._meshes: dict[str, pv.PolyData] = {}
+        self._sphere_template = np.zeros((0, 3))
+        self._sphere_radii = np.zeros(0)
+        self._label: Any = None
+        #: True when the camera travels with the root joint (set per document: a
+        #: character that moves further than its own size is followed).
+        self.follow = False
+        self._follow_anchor = np.zeros(3)
+        self._world_cache: np.ndarray | None = None
+        self._cache_wanted = False
+
+        # VTK renders off screen and the view paints the pixels: a QOpenGLWidget (what
+        # pyvistaqt's QtInteractor is) would switch the whole main window to OpenGL
+        # composition, and on Mesa's software GL every repaint of every other widget
+        # (the curve editor during a drag) would then cost 20-50 ms more.
+        self.plotter = pv.Plotter(off_screen=True, window_size=(400, 300))
+        # Multisampling triples a frame's cost on software GL; it is switched on after
+        # the first render only when the GL renderer turns out to be hardware.
+        self.plotter.ren_win.SetMultiSamples(0)
+        self._gl_checked = False
+        #: True when the GL renderer is software (llvmpipe and the like): no multisampling.
+        self.software_gl = True
+        self.plotter.set_background(BACKGROUND[0], top=BACKGROUND[1])
+        self._iren = vtkGenericRenderWindowInteractor()
+        self._iren.SetRenderWindow(self.plotter.ren_win)
+        self._iren.SetInteractorStyle(vtkInteractorStyleTerrain())
+        # The style must not render by itself: every camera move goes through the
+        # same coalesced render as document events.
+        self._iren.EnableRenderOff()
+        self._iren.Enable()
+        self._pixels = vtkUnsignedCharArray()
+        self._rgba = np.zeros((1, 1, 4), dtype=np.uint8)
+        self._image = QtGui.QImage()
+        self.setAttribute(QtCore.Qt.WidgetAttribute.WA_OpaquePaintEvent)
+        self.setFocusPolicy(QtCore.Qt.FocusPolicy.ClickFocus)
+        self.setMinimumSize(200, 150)
+        self.setToolTip("Drag to orbit, middle-drag to pan, right-drag or wheel to zoom")
+        # A view deleted with its parent, never shut down, must still let go of its X
+        # render window while the display exists (not at interpreter exit).
+        plotter, iren = self.plotter, self._iren
+        self.destroyed.connect(lambda *_: _release(plotter, iren))
+
+        self._render_timer = QtCore.QTimer(self)
+        self._render_timer.setSingleShot(True)
+        self._render_timer.setInterval(0)
+        self._render_timer.timeout.connect(self._flush)
+
+        app = QtWidgets.QApplication.instance()
+        if app is not None:
+            app.aboutToQuit.connect(self.shutdown)
+        self.set_document(document)
+
+    # -- document ------------------------------------------------------------------
+
+    @property
+    def document(self) -> Any:
+        """The document this view shows."""
+        return self._doc
+
+    @property
+    def rig(self) -> Rig | None:
+        """The rig being shown (``None`` when the character has no rig)."""
+        return self._rig
+
+    def set_document(self, document: Any) -> None:
+        """Show ``document`` instead of the current one (rebuilds the scene; the same
+        document again just rebuilds)."""
+        if document is self._doc:
+            self._rebuild()
+            return
+        if self._doc is not None:
+            self._doc.events.disconnect(self._on_event)
+        self._doc = document
+        events = document.events
+        callback = events.connect(self._on_event)
+        # The document may outlive this widget (deleted with its parent, never shut down).
+        self.destroyed.connect(lambda *_: events.disconnect(callback))
+        self._rebuild()
+
+    def _on_event(self, event: Any) -> None:
+        if self._closed:
+            return
+        kind = event.kind
+        if kind == "frame":
+            self._cache_wanted = True
+        elif kind != "dirty":
+            # Curves changed: during a drag each event is a new pose, so cache nothing.
+            self._world_cache = None
+            self._cache_wanted = False
+        if kind == "document":
+            self._rebuild()
+        elif kind == "structure":
+            self._refresh_names()
+            self._recolor()
+            self._schedule()
+        elif kind == "frame" or (kind == "evaluated" and self._touches_pose(event.avars)):
+            self._schedule()
+
+    def _touches_pose(self, avars: tuple[str, ...]) -> bool:
+        # An event that names no avars may have changed any of them.
+        names = self._name_set
+        return not avars or any(a in names for a in avars)
+
+    def _rig_for(self, document: Any) -> Rig | None:
+        rig = getattr(document, "rig", None)
+        if rig is None and document.shot.character:
+            try:
+                rig = find_rig(document.shot.character)
+            except LoadError:
+                # A broken rig file must not take the editor down: the view says so instead.
+                return None
+        return rig
+
+    def _refresh_names(self) -> None:
+        """The rig avars the document can evaluate: FK reads these, the rest stay at rest."""
+        if self._rig is None:
+            self._names, self._name_set = [], set()
+            return
+        available = set(self._doc.curves())
+        self._names = [a for a in avar_names(self._rig) if a in available]
+        self._name_set = set(self._names)
+
+    # -- scene ---------------------------------------------------------------------
+
+    def _rebuild(self) -> None:
+        """Build every actor for the document's rig and frame the camera on its motion."""
+        self.plotter.clear_actors()
+        self._meshes = {}
+        self._world_cache = None
+        self._rig = self._rig_for(self._doc)
+        self._refresh_names()
+        self._pose_stale = True
+        if self._rig is None:
+            self._positions = np.zeros((0, 3))
+            self._label = self._add_label()
+            self._label.SetInput(f"no rig for character {self._doc.shot.character!r}")
+            self._schedule()
+            return
+        rig = self._rig
+        world = self._world_at(float(self._doc.frame))
+        positions = world[:, :3, 3]
+
+        sphere = pv.Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
+        self._sphere_template = np.asarray(sphere.points, dtype=float)
+        colors = joint_roles(self._doc, rig)
+        self._sphere_radii = np.array(
+            [j.radius * (SOURCE_SCALE if c == chain_colors(1)[0] else 1.0)
+             for j, c in zip(rig.joints, colors, strict=True)]
+        )
+        n_joints, per = len(rig.joints), sphere.n_points
+        sphere_faces = np.asarray(sphere.faces).reshape(-1, 4)
+        faces = np.concatenate(
+            [sphere_faces + np.array([0, per, per, per]) * j for j in range(n_joints)]
+        ).ravel()
+        joints = pv.PolyData(self._sphere_points(positions), faces=faces)
+        joints.point_data["color"] = np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0)
+        self._meshes["joints"] = joints
+        self.plotter.add_mesh(
+            joints, scalars="color", rgb=True, smooth_shading=True, specular=0.4,
+            name="joints", reset_camera=False,
+        )
+
+        parents = rig.parents
+        lines = np.array([[2, p, j] for j, p in enumerate(parents) if p >= 0], dtype=np.int64)
+        if lines.size:
+            bones = pv.PolyData(positions.copy(), lines=lines.ravel())
+            self._meshes["bones"] = bones
+            self.plotter.add_mesh(
+                bones, color=BONE_COLOR, line_width=4, render_lines_as_tubes=True,
+                name="bones", reset_camera=False,
+            )
+
+        if rig.body is not None or rig.fins:
+            points, body_faces = body_mesh(rig, world)
+            body = pv.PolyData(np.asarray(points, dtype=float), faces=_vtk_faces(body_faces))
+            self._meshes["body"] = body
+            self._body_faces_size = body.faces.size
+            self.plotter.add_mesh(
+                body, color=BODY_COLOR, opacity=0.55, smooth_shading=True, specular=0.3,
+                name="body", reset_camera=False,
+            )
+
+        self._positions = positions.copy()
+        self._pose_stale = False
+        self._label = self._add_label()
+        self._set_label()
+        self._add_floor_and_frame_camera()
+        self._schedule()
+
+    def _sphere_points(self, positions: np.ndarray) -> np.ndarray:
+        pts = self._sphere_template[None, :, :] * self._sphere_radii[:, None, None]
+        return (pts + positions[:, None, :]).reshape(-1, 3)
+
+    def _recolor(self) -> None:
+        joints = self._meshes.get("joints")
+        if joints is None or self._rig is None:
+            return
+        colors = joint_roles(self._doc, self._rig)
+        per = self._sphere_template.shape[0]
+        joints.point_data["color"][:] = np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0)
+        self._sphere_radii = np.array(
+            [j.radius * (SOURCE_SCALE if c == chain_colors(1)[0] else 1.0)
+             for j, c in zip(self._rig.joints, colors, strict=True)]
+        )
+        joints.point_data["color"].Modified()
+        self._pose_stale = True
+
+    def _up_axis(self, rest: np.ndarray) -> np.ndarray:
+        """World up: the body's section-height axis at the root section, snapped to a world axis."""
+        rig = self._rig
+        up = np.array([0.0, 0.0, 1.0])
+        if rig is not None and rig.body is not None:
+            height_axis = (_AXES[rig.body.axis] + 2) % 3
+            j = rig.index(rig.body.sections[0].joint)
+            v = rest[j, :3, height_axis]
+            k = int(np.argmax(np.abs(v)))
+            up = np.zeros(3)
+            up[k] = math.copysign(1.0, v[k])
+        return up
+
+    def _add_floor_and_frame_camera(self) -> None:
+        """A grid under the chain's whole motion, and a three-quarter camera on it.
+
+        A character that stays in place is framed over its whole motion; one that
+        travels more than its own size is framed on its body and followed (see ``follow``).
+        """
+        rig = self._rig
+        assert rig is not None
+        up = self._up_axis(forward_kinematics(rig, {})[0])
+        motion = self._world_over(self._doc.shot.frames())[:, :, :3, 3]
+        pose = np.vstack([self._positions] + (
+            [np.asarray(self._meshes["body"].points)] if "body" in self._meshes else []))
+        pose_lo, pose_hi = pose.min(axis=0), pose.max(axis=0)
+        # The body reaches past the joints by this much on each side.
+        reach_lo = self._positions.min(axis=0) - pose_lo
+        reach_hi = pose_hi - self._positions.max(axis=0)
+        lo = motion.reshape(-1, 3).min(axis=0) - reach_lo
+        hi = motion.reshape(-1, 3).max(axis=0) + reach_hi
+        size = float(np.linalg.norm(pose_hi - pose_lo)) or 1.0
+        travel = float(np.ptp(motion[:, 0], axis=0).max()) if motion.shape[1] else 0.0
+        self.follow = travel > size
+        self._follow_anchor = self._positions[0].copy() if len(self._positions) else np.zeros(3)
+        if self.follow:
+            center, extent = (pose_lo + pose_hi) / 2, size
+        else:
+            center, extent = (lo + hi) / 2, float(np.linalg.norm(hi - lo)) or 1.0
+
+        k = int(np.argmax(np.abs(up)))
+        a, b = (i for i in range(3) if i != k)
+        margin = 0.6 * size
+        step = _grid_step(size / 5)
+        floor_level = (lo[k] if up[k] > 0 else hi[k]) - 0.25 * size * np.sign(up[k])
+        ticks_a = np.arange(math.floor((lo[a] - margin) / step),
+                            math.ceil((hi[a] + margin) / step) + 1) * step
+        ticks_b = np.arange(math.floor((lo[b] - margin) / step),
+                            math.ceil((hi[b] + margin) / step) + 1) * step
+        ends = []
+        for t in ticks_a:
+            ends += [(t, ticks_b[0]), (t, ticks_b[-1])]
+        for t in ticks_b:
+            ends += [(ticks_a[0], t), (ticks_a[-1], t)]
+        pts = np.zeros((len(ends), 3))
+        pts[:, [a, b]] = ends
+        pts[:, k] = floor_level
+        n = len(pts) // 2
+        floor = pv.PolyData(pts, lines=np.column_stack(
+            [np.full(n, 2), 2 * np.arange(n), 2 * np.arange(n) + 1]).ravel())
+        self.plotter.add_mesh(floor, color=FLOOR_COLOR, line_width=1, opacity=0.6,
+                              name="floor", reset_camera=False, pickable=False)
+
+        # From the side the chain is long across, raised 35 degrees and a little to the
+        # front: a swing in the floor plane and a lift out of it both read.
+        span = hi - lo
+        side, along = (a, b) if span[a] < span[b] else (b, a)
+        direction = np.zeros(3)
+        direction[side] = -math.cos(math.radians(35))
+        direction[along] = 0.35
+        direction += math.sin(math.radians(35)) * up
+        direction /= np.linalg.norm(direction)
+        view_angle = 30.0
+        distance = 0.48 * extent / math.tan(math.radians(view_angle / 2))
+        camera = self.plotter.camera
+        camera.focal_point = tuple(center)
+        camera.position = tuple(center + distance * direction)
+        camera.up = tuple(up)
+        camera.view_angle = view_angle
+        self.plotter.renderer.ResetCameraClippingRange()
+
+    # -- pose ----------------------------------------------------------------------
+
+    def _values(self, times: np.ndarray) -> dict[str, np.ndarray]:
+        if not self._names:
+            return {}
+        sampled = np.asarray(self._doc.sample(self._names, times), dtype=float)
+        return {name: sampled[i] for i, name in enumerate(self._names)}
+
+    def _world_over(self, times: np.ndarray) -> np.ndarray:
+        assert self._rig is not None
+        return forward_kinematics(self._rig, self._values(np.asarray(times, dtype=float)))
+
+    def _world_at(self, frame: float) -> np.ndarray:
+        return self._world_over(np.array([frame]))[0]
+
+    def _pose_world(self, frame: float) -> np.ndarray:
+        """World matrices at ``frame``: from the all-frames cache when the curves have not
+        changed since it was built (playback, scrubbing), else for this frame alone."""
+        frames = self._doc.shot.frames()
+        i = round(float(frame - frames[0])) if frames.size else -1
+        on_frame = 0 <= i < frames.size and frames[i] == frame
+        if on_frame and self._world_cache is None and self._cache_wanted:
+            # FK over every frame costs about what one frame does (the loop is per joint).
+            self._world_cache = self._world_over(frames)
+        if on_frame and self._world_cache is not None:
+            return self._world_cache[i]
+        return self._world_at(frame)
+
+    def _update_pose(self) -> None:
+        """Pose the rig at the document's frame and move the actors' points in place."""
+        t0 = time.perf_counter()
+        self._pose_stale = False
+        if self._rig is None:
+            return
+        world = self._pose_world(float(self._doc.frame))
+        positions = world[:, :3, 3]
+        if self.follow and len(positions):
+            # Carry the camera with the root so a travelling character stays in view,
+            # whatever orbit the animator has given it.
+            delta = positions[0] - self._follow_anchor
+            if np.any(delta):
+                camera = self.plotter.camera
+                camera.focal_point = tuple(np.add(camera.focal_point, delta))
+                camera.position = tuple(np.add(camera.position, delta))
+                self._follow_anchor = positions[0].copy()
+        self._positions = positions.copy()
+        joints = self._meshes.get("joints")
+        if joints is not None:
+            joints.points[:] = self._sphere_points(positions)
+        bones = self._meshes.get("bones")
+        if bones is not None:
+            bones.points[:] = positions
+        body = self._meshes.get("body")
+        if body is not None:
+            points, _faces = body_mesh(self._rig, world)
+            body.points[:] = np.asarray(points, dtype=float)
+        self._set_label()
+        self.last_update_ms = (time.perf_counter() - t0) * 1000.0
+
+    def _add_label(self) -> Any:
+        return self.plotter.add_text("", position=(8, 6), font_size=6, color=LABEL_COLOR,
+                                     name="label", render=False)
+
+    def _set_label(self) -> None:
+        if self._label is not None and self._rig is not None:
+            name = self._rig.character or self._rig.name
+            self._label.SetInput(f"{name}   frame {float(self._doc.frame):g}")
+
+    def joint_positions(self) -> np.ndarray:
+        """World positions ``(joints, 3)`` of the rig at the document's current frame."""
+        if self._pose_stale:
+            self._update_pose()
+        return self._positions.copy()
+
+    def scene_points(self, part: str) -> np.ndarray:
+        """A copy of the points the ``"joints"``, ``"bones"`` or ``"body"`` actor draws now
+        (as last updated: a pending event shows only after the coalesced render)."""
+        return np.array(self._meshes[part].points, dtype=float)
+
+    def joint_colors(self) -> list[str]:
+        """The hex colour each joint is drawn in, in rig joint order."""
+        joints = self._meshes.get("joints")
+        if joints is None:
+            return []
+        per = self._sphere_template.shape[0]
+        rgb = np.asarray(joints.point_data["color"])[::per]
+        return ["#{:02x}{:02x}{:02x}".format(*map(int, c)) for c in rgb]
+
+    @property
+    def scene_parts(self) -> tuple[str, ...]:
+        """The actors built for this rig, among ``"joints"``, ``"bones"``, ``"body"``."""
+        return tuple(self._meshes)
+
+    # -- rendering -----------------------------------------------------------------
+
+    @property
+    def render_pending(self) -> bool:
+        """True while a coalesced render is armed but has not run yet."""
+        return self._render_timer.isActive()
+
+    def _schedule(self) -> None:
+        """Mark the pose stale and arm the one zero-delay render, if it is not armed already."""
+        self._pose_stale = True
+        if not self._closed and not self._render_timer.isActive():
+            self._render_timer.start()
+
+    def _flush(self) -> None:
+        if self._closed:
+            return
+        if self._pose_stale:
+            self._update_pose()
+        if not self.isVisible():
+            # A hidden view renders when it is shown again.
+            return
+        t0 = time.perf_counter()
+        self._render_now()
+        self.last_render_ms = (time.perf_counter() - t0) * 1000.0
+        self.render_count += 1
+        if not self._gl_checked:
+            self._gl_checked = True
+            self._check_gl()
+
+    def _render_now(self) -> None:
+        """Render off screen at the widget's pixel size and keep the pixels for painting."""
+        ratio = self.devicePixelRatioF()
+        w = max(round(self.width() * ratio), 1)
+        h = max(round(self.height() * ratio), 1)
+        ren_win = self.plotter.ren_win
+        if tuple(ren_win.GetSize()) != (w, h):
+            ren_win.SetSize(w, h)
+        self.plotter.renderer.ResetCameraClippingRange()
+        ren_win.Render()
+        ren_win.GetRGBACharPixelData(0, 0, w - 1, h - 1, 0, self._pixels)
+        # VTK's rows run bottom-up.
+        self._rgba = np.ascontiguousarray(vtk_to_numpy(self._pixels).reshape(h, w, 4)[::-1])
+        self._image = QtGui.QImage(self._rgba.data, w, h, 4 * w,
+                                   QtGui.QImage.Format.Format_RGBX8888)
+        self._image.setDevicePixelRatio(ratio)
+        self.update()
+
+    def _check_gl(self) -> None:
+        caps = str(self.plotter.ren_win.ReportCapabilities()).lower()
+        self.software_gl = any(s in caps for s in _SOFTWARE_GL) or not caps
+        if not self.software_gl:
+            self.plotter.ren_win.SetMultiSamples(4)
+            self._schedule()
+
+    def image(self) -> QtGui.QImage:
+        """A copy of the last rendered frame."""
+        return self._image.copy()
+
+    # -- Qt ------------------------------------------------------------------------
+
+    def sizeHint(self) -> QtCore.QSize:
+        return QtCore.QSize(480, 360)
+
+    def paintEvent(self, event: QtGui.QPaintEvent) -> None:
+        p = QtGui.QPainter(self)
+        if self._image.isNull():
+            p.fillRect(self.rect(), QtGui.QColor(BACKGROUND[0]))
+        else:
+            p.drawImage(QtCore.QRectF(self.rect()), self._image)
+        p.end()
+
+    def resizeEvent(self, event: QtGui.QResizeEvent) -> None:
+        super().resizeEvent(event)
+        self._render_soon()
+
+    def showEvent(self, event: QtGui.QShowEvent) -> None:
+        super().showEvent(event)
+        self._render_soon()
+
+    def _render_soon(self) -> None:
+        if not self._closed and not self._render_timer.isActive():
+            self._render_timer.start()
+
+    def _forward(self, event: QtGui.QMouseEvent | QtGui.QWheelEvent) -> None:
+        """Hand the mouse position and modifiers to the VTK interactor (y up, device pixels)."""
+        ratio = self.devicePixelRatioF()
+        pos = event.position()
+        mods = event.modifiers()
+        x = round(pos.x() * ratio)
+        y = round((self.height() - pos.y()) * ratio) - 1
+        ctrl = bool(mods & QtCore.Qt.KeyboardModifier.ControlModifier)
+        shift = bool(mods & QtCore.Qt.KeyboardModifier.ShiftModifier)
+        self._iren.SetEventInformation(x, y, ctrl, shift, "\0", 0, None)
+
+    def mousePressEvent(self, event: QtGui.QMouseEvent) -> None:
+        names = _BUTTON_EVENTS.get(event.button())
+        if names is None or self._closed:
+            super().mousePressEvent(event)
+            return
+        self._forward(event)
+        getattr(self._iren, names[0])()
+        event.accept()
+
+    def mouseReleaseEvent(self, event: QtGui.QMouseEvent) -> None:
+        names = _BUTTON_EVENTS.get(event.button())
+        if names is None or self._closed:
+            super().mouseReleaseEvent(event)
+            return
+        self._forward(event)
+        getattr(self._iren, names[1])()
+        self._render_soon()
+        event.accept()
+
+    def mouseMoveEvent(self, event: QtGui.QMouseEvent) -> None:
+        if self._closed or not event.buttons():
+            super().mouseMoveEvent(event)
+            return
+        self._forward(event)
+        self._iren.MouseMoveEvent()
+        self._render_soon()
+        event.accept()
+
+    def wheelEvent(self, event: QtGui.QWheelEvent) -> None:
+        steps = event.angleDelta().y() / 120.0
+        if self._closed or not steps:
+            super().wheelEvent(event)
+            return
+        self.plotter.camera.Dolly(1.1**steps)
+        self._render_soon()
+        event.accept()
+
+    def shutdown(self) -> None:
+        """Stop following the document and release the render window (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._render_timer.stop()
+        if self._doc is not None:
+            self._doc.events.disconnect(self._on_event)
+        _release(self.plotter, self._iren)
+
+    def closeEvent(self, event: QtGui.QCloseEvent) -> None:
+        self.shutdown()
+        super().closeEvent(event)
+
+
+def _release(plotter: pv.Plotter, iren: Any) -> None:
+    iren.SetRenderWindow(None)
+    plotter.close()
+
+
+def _grid_step(raw: float) -> float:
+    """1, 2 or 5 times a power of ten, at least ``raw``."""
+    if raw <= 0:
+        return 1.0
+    p = 10.0 ** math.floor(math.log10(raw))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * p >= raw:
+            return m * p
+    return 10.0 * p

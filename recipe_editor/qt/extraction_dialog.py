@@ -1,0 +1,247 @@
+"""Extract a recipe from an example: pick a source and targets, read shift, scale, offset, r².
+
+The dialog runs :func:`recipe_editor.core.extraction.extract_ingredient` on the
+document's shot as the animator sees it (``applied_shot()``: targets as
+currently authored), shows one row per target and every warning, and "Use as
+recipe" adds the extracted ingredient to the document's recipe as one undo
+step (targets it takes over are removed from the ingredients that drove them).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QGuiApplication
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QCheckBox,
+    QDialog,
+    QDoubleSpinBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QHeaderView,
+    QLabel,
+    QLineEdit,
+    QListWidget,
+    QListWidgetItem,
+    QPushButton,
+    QSplitter,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
+
+from recipe_editor.core.extraction import Extraction, ExtractionError, extract_ingredient
+from recipe_editor.core.recipe_types import Recipe
+
+RESULT_COLUMNS = ("Target", "Shift", "Scale", "Offset", "r²", "rms")
+
+
+def _optional_spin(lo: float, hi: float, value: float, suffix: str,
+                   parent: QWidget) -> tuple[QCheckBox, QDoubleSpinBox]:
+    check = QCheckBox(parent)
+    spin = QDoubleSpinBox(parent)
+    spin.setRange(lo, hi)
+    spin.setDecimals(2)
+    spin.setValue(value)
+    spin.setSuffix(suffix)
+    spin.setEnabled(False)
+    check.toggled.connect(spin.setEnabled)
+    return check, spin
+
+
+def merged_recipe(recipe: Recipe, extraction: Extraction) -> Recipe:
+    """``recipe`` plus the extracted ingredient (renamed if the name is taken); targets the
+    new ingredient drives are removed from the ingredients that drove them."""
+    new = extraction.ingredient
+    taken = {t.avar for t in new.targets}
+    kept = []
+    for ing in recipe.ingredients:
+        targets = tuple(t for t in ing.targets if t.avar not in taken)
+        kept.append(ing if len(targets) == len(ing.targets) else ing.with_(targets=targets))
+    names = {ing.name for ing in kept}
+    name, n = new.name, 2
+    while name in names:
+        name, n = f"{new.name}{n}", n + 1
+    return recipe.with_(ingredients=(*kept, new.with_(name=name)))
+
+
+class ExtractionDialog(QDialog):
+    """Extraction on the document's shot; "Use as recipe" edits the document's recipe."""
+
+    def __init__(self, document: Any, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("Extract recipe from animation")
+        self.setObjectName("extractionDialog")
+        self.document = document
+        self.extraction: Extraction | None = None
+        shot = document.applied_shot()
+        names = list(shot.avars)
+
+        self.source_list = QListWidget(self)
+        self.source_list.setObjectName("extractSource")
+        self.source_list.addItems(names)
+        self.target_list = QListWidget(self)
+        self.target_list.setObjectName("extractTargets")
+        self.target_list.setSelectionMode(QAbstractItemView.SelectionMode.NoSelection)
+        for name in names:
+            item = QListWidgetItem(name)
+            item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
+            item.setCheckState(Qt.CheckState.Unchecked)
+            self.target_list.addItem(item)
+        self._preselect()
+
+        span = float(shot.end - shot.start) or 1.0
+        self.min_on, self.min_shift = _optional_spin(-span, span, 0.0, " f", self)
+        self.max_on, self.max_shift = _optional_spin(-span, span, min(24.0, span), " f", self)
+        self.highpass_on, self.highpass = _optional_spin(1.0, 1.0e5, 48.0, " f", self)
+        self.name_edit = QLineEdit("extracted", self)
+        form = QFormLayout()
+        for label, check, spin in (("Min shift", self.min_on, self.min_shift),
+                                   ("Max shift", self.max_on, self.max_shift),
+                                   ("High-pass period", self.highpass_on, self.highpass)):
+            row = QHBoxLayout()
+            row.addWidget(check)
+            row.addWidget(spin, 1)
+            form.addRow(label, row)
+        form.addRow("Ingredient name", self.name_edit)
+        params = QGroupBox("Search", self)
+        params.setLayout(form)
+
+        self.extract_button = QPushButton("Extract", self)
+        self.extract_button.setDefault(True)
+        self.extract_button.clicked.connect(self.extract)
+        self.use_button = QPushButton("Use as recipe", self)
+        self.use_button.setEnabled(False)
+        self.use_button.setToolTip("Add the extracted ingredient to the recipe (undoable)")
+        self.use_button.clicked.connect(self.use_as_recipe)
+        close = QPushButton("Close", self)
+        close.clicked.connect(self.reject)
+
+        self.results = QTableWidget(0, len(RESULT_COLUMNS), self)
+        self.results.setObjectName("extractResults")
+        self.results.setHorizontalHeaderLabels(list(RESULT_COLUMNS))
+        self.results.verticalHeader().setVisible(False)
+        self.results.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.results.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)
+        self.warnings = QLabel(self)
+        self.warnings.setObjectName("extractWarnings")
+        self.warnings.setWordWrap(True)
+        self.warnings.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.warnings.setStyleSheet("color: #e0b050;")
+
+        lists = QSplitter(Qt.Orientation.Horizontal, self)
+        for title, widget in (("Source", self.source_list), ("Targets", self.target_list)):
+            box = QGroupBox(title, lists)
+            lay = QVBoxLayout(box)
+            lay.setContentsMargins(4, 4, 4, 4)
+            lay.addWidget(widget)
+            lists.addWidget(box)
+        top = QHBoxLayout()
+        top.addWidget(lists, 2)
+        side = QVBoxLayout()
+        side.addWidget(params)
+        side.addWidget(self.extract_button)
+        side.addStretch(1)
+        top.addLayout(side, 1)
+        buttons = QHBoxLayout()
+        buttons.addStretch(1)
+        buttons.addWidget(self.use_button)
+        buttons.addWidget(close)
+        lay = QVBoxLayout(self)
+        lay.addLayout(top, 2)
+        lay.addWidget(self.results, 2)
+        lay.addWidget(self.warnings)
+        lay.addLayout(buttons)
+        self.resize(760, 560)
+
+    def _preselect(self) -> None:
+        """Start from the recipe's first ingredient, when there is one."""
+        ings = self.document.recipe.ingredients
+        if not ings:
+            if self.source_list.count():
+                self.source_list.setCurrentRow(0)
+            return
+        ing = ings[0]
+        found = self.source_list.findItems(ing.source, Qt.MatchFlag.MatchExactly)
+        if found:
+            self.source_list.setCurrentItem(found[0])
+        wanted = {t.avar for t in ing.targets}
+        for row in range(self.target_list.count()):
+            item = self.target_list.item(row)
+            if item.text() in wanted:
+                item.setCheckState(Qt.CheckState.Checked)
+
+    def set_selection(self, source: str, targets: list[str]) -> None:
+        """Choose the source and tick exactly ``targets``."""
+        found = self.source_list.findItems(source, Qt.MatchFlag.MatchExactly)
+        if found:
+            self.source_list.setCurrentItem(found[0])
+        for row in range(self.target_list.count()):
+            item = self.target_list.item(row)
+            item.setCheckState(Qt.CheckState.Checked if item.text() in targets
+                               else Qt.CheckState.Unchecked)
+
+    def chosen(self) -> tuple[str | None, list[str]]:
+        """The chosen source and the ticked targets (the source itself excluded)."""
+        item = self.source_list.currentItem()
+        source = item.text() if item is not None else None
+        targets = [self.target_list.item(r).text() for r in range(self.target_list.count())
+                   if self.target_list.item(r).checkState() == Qt.CheckState.Checked]
+        return source, [t for t in targets if t != source]
+
+    def extract(self) -> Extraction | None:
+        """Run extraction with the dialog's choices; fills the result table and warnings."""
+        source, targets = self.chosen()
+        self.extraction = None
+        self.use_button.setEnabled(False)
+        self.results.setRowCount(0)
+        if source is None or not targets:
+            self.warnings.setText("Choose a source and at least one target.")
+            return None
+        QGuiApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
+        try:
+            result = extract_ingredient(
+                self.document.applied_shot(), source, targets,
+                min_shift=self.min_shift.value() if self.min_on.isChecked() else None,
+                max_shift=self.max_shift.value() if self.max_on.isChecked() else None,
+                highpass=self.highpass.value() if self.highpass_on.isChecked() else None,
+                name=self.name_edit.text().strip() or "extracted")
+        except (ExtractionError, ValueError) as exc:
+            self.warnings.setText(str(exc))
+            return None
+        finally:
+            QGuiApplication.restoreOverrideCursor()
+        self.extraction = result
+        self.results.setRowCount(len(result.rows))
+        for r, row in enumerate(result.rows):
+            cells = (row.avar, f"{row.shift:.3f}", f"{row.scale:.4f}", f"{row.offset:.4f}",
+                     f"{row.r2:.4f}", f"{row.rms:.4g}")
+            for c, text in enumerate(cells):
+                item = QTableWidgetItem(text)
+                if c:
+                    item.setTextAlignment(Qt.AlignmentFlag.AlignRight
+                                          | Qt.AlignmentFlag.AlignVCenter)
+                self.results.setItem(r, c, item)
+        self.warnings.setText("\n".join(f"⚠ {w}" for w in result.warnings)
+                              if result.warnings else "No warnings.")
+        self.use_button.setEnabled(True)
+        return result
+
+    def use_as_recipe(self) -> None:
+        """Add the extracted ingredient to the document's recipe (one undo step)."""
+        if self.extraction is None:
+            return
+        session = self.document.session
+        if session is not None:
+            session.finish()
+        new = merged_recipe(self.document.recipe, self.extraction)
+        try:
+            self.document.set_recipe(new, f"Use extracted {new.ingredients[-1].name}")
+        except ValueError as exc:
+            self.warnings.setText(str(exc))
+            return
+        self.accept()

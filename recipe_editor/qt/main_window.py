@@ -1,0 +1,671 @@
+"""The editor's main window: curve editor in the middle, ingredients, 3D view and timeline docked.
+
+One document, many views: the window owns the :class:`~recipe_editor.model.document.Document`
+for its whole life (opening a file calls ``document.replace``), every pane listens to
+the document's events, and every menu command is a document method.  The window
+adds files (open, save, export, the unsaved-changes prompt), undo/redo with the
+step named in the Edit menu, the status bar and the remembered dock layout.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer
+from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtWidgets import (
+    QApplication,
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMessageBox,
+    QWidget,
+)
+
+from recipe_editor.core.recipe_types import Recipe
+from recipe_editor.core.shot import Shot
+from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.qt.chain_view import ChainView
+from recipe_editor.qt.curve_editor import CurveEditor
+from recipe_editor.qt.ingredient_table import IngredientTable
+from recipe_editor.qt.timeline import Timeline
+
+SHOT_FILTER = ("Shots (*.json *.usda *.usdc *.usd);;Shot JSON (*.json);;"
+               "OpenUSD (*.usda *.usdc *.usd)")
+RECIPE_FILTER = "Recipes (*.json)"
+EXPORT_FILTER = "Shot JSON (*.json);;OpenUSD text (*.usda);;OpenUSD binary (*.usdc *.usd)"
+#: Bumped when the dock layout changes shape, so an old saved layout is not restored onto it.
+LAYOUT_VERSION = 1
+DEFAULT_SIZE = (1600, 900)
+#: Seconds after the last edit before the crash-recovery copy is written.
+RECOVERY_DELAY_MS = 3000
+
+
+def recipe_for_shot(shot: Shot, shot_path: str | os.PathLike[str] | None) -> Path | None:
+    """The recipe a shot asks for: ``metadata["recipe"]`` (relative to the shot's folder,
+    or a bundled recipe's name), else the bundled default for the bundled default shot."""
+    from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT, resource_path
+
+    named = shot.metadata.get("recipe") if isinstance(shot.metadata, dict) else None
+    if isinstance(named, str) and named:
+        candidates = []
+        if shot_path is not None:
+            candidates.append(Path(shot_path).resolve().parent / named)
+        candidates.append(Path(named))
+        stem = named if named.endswith(".json") else f"{named}.json"
+        candidates.append(resource_path("recipes", stem))
+        for c in candidates:
+            if c.is_file():
+                return c
+    if shot_path is not None and Path(shot_path).resolve() == DEFAULT_SHOT.resolve():
+        return DEFAULT_RECIPE
+    return None
+
+
+def _problems_text(problems: list[Problem]) -> str:
+    return "\n".join(f"• {p}" for p in problems)
+
+
+class MainWindow(QMainWindow):
+    """The Recipe Editor window on ``document``.
+
+    ``settings`` stores geometry and dock layout (default: the editor's own settings);
+    ``restore_layout=False`` starts from the default layout and never saves it
+    (screenshots).  ``recovery`` is a
+    :class:`~recipe_editor.model.recovery.RecoveryStore` for crash copies, or None.
+    """
+
+    def __init__(self, document: Any, *, settings: QSettings | None = None,
+                 restore_layout: bool = True, recovery: Any = None,
+                 parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        from recipe_editor.qt.app import make_settings
+
+        self.document = document
+        self.settings = settings if settings is not None else make_settings()
+        self._persist_layout = restore_layout
+        self._recovery = recovery
+        self._discard_on_close = False
+        self._saved_shot: Shot = document.shot
+        self._saved_recipe: Recipe = document.recipe
+        self.setObjectName("recipeEditorMainWindow")
+        self.setDockOptions(QMainWindow.DockOption.AnimatedDocks
+                            | QMainWindow.DockOption.AllowNestedDocks)
+
+        self.curve_editor = CurveEditor(document, self)
+        self.setCentralWidget(self.curve_editor)
+        self.ingredient_table = IngredientTable(document, self)
+        self.chain_view = ChainView(document, self)
+        self.timeline = Timeline(document, self)
+        self.ingredient_dock = self._dock("Ingredients", "ingredientDock", self.ingredient_table,
+                                          Qt.DockWidgetArea.LeftDockWidgetArea)
+        self.chain_dock = self._dock("3D View", "chainDock", self.chain_view,
+                                     Qt.DockWidgetArea.LeftDockWidgetArea)
+        # The 3D view above the table on the left: the curve editor keeps the full height.
+        self.splitDockWidget(self.chain_dock, self.ingredient_dock, Qt.Orientation.Vertical)
+        self.timeline_dock = self._dock("Timeline", "timelineDock", self.timeline,
+                                        Qt.DockWidgetArea.BottomDockWidgetArea)
+        self.timeline_dock.setFeatures(QDockWidget.DockWidgetFeature.NoDockWidgetFeatures)
+        # A transport bar needs no title: the row of buttons says what it is.
+        self.timeline_dock.setTitleBarWidget(QWidget(self.timeline_dock))
+        self.setCorner(Qt.Corner.BottomLeftCorner, Qt.DockWidgetArea.LeftDockWidgetArea)
+
+        self._build_status_bar()
+        self._build_menus()
+
+        self.ingredient_table.ingredientSelected.connect(self._on_ingredient_selected)
+        self.ingredient_table.message.connect(self.show_message)
+        self.curve_editor.ingredientRequested.connect(lambda i: self.ingredient_table.select(i))
+        self.curve_editor.knotSelectionChanged.connect(self._update_knot_label)
+        self.curve_editor.message.connect(self.show_message)
+        events = document.events
+        callback = events.connect(self._on_event)
+        self.destroyed.connect(lambda *_: events.disconnect(callback))
+
+        self._recovery_timer = QTimer(self)
+        self._recovery_timer.setSingleShot(True)
+        self._recovery_timer.setInterval(RECOVERY_DELAY_MS)
+        self._recovery_timer.timeout.connect(self._write_recovery)
+
+        self.curve_editor.set_ingredient(self.ingredient_table.selected()[0]
+                                         if self.ingredient_table.selected()[0] >= 0 else None)
+        self.resize(*DEFAULT_SIZE)
+        self._default_sizes()
+        self._default_state = self.saveState(LAYOUT_VERSION)
+        if restore_layout:
+            self._restore_layout()
+        self._update_title()
+        self._update_undo_actions()
+        self._update_frame_label()
+        self._update_knot_label()
+        self.eval_label.setText("eval —")
+
+    @classmethod
+    def open_files(cls, shot_path: str | os.PathLike[str],
+                   recipe_path: str | os.PathLike[str] | None = None, **kwargs: Any) -> MainWindow:
+        """A window on a document read from files (``LoadError`` / ``ValueError`` escape)."""
+        document = load_document(shot_path, recipe_path)
+        return cls(document, **kwargs)
+
+    # --------------------------------------------------------------- building
+    def _dock(self, title: str, name: str, widget: QWidget, area: Qt.DockWidgetArea) -> QDockWidget:
+        dock = QDockWidget(title, self)
+        dock.setObjectName(name)
+        dock.setWidget(widget)
+        dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                         | QDockWidget.DockWidgetFeature.DockWidgetFloatable
+                         | QDockWidget.DockWidgetFeature.DockWidgetClosable)
+        self.addDockWidget(area, dock)
+        return dock
+
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.eval_label = QLabel(self)
+        self.eval_label.setObjectName("evalLabel")
+        self.eval_label.setToolTip("How long the document took to re-evaluate the last edit")
+        self.frame_label = QLabel(self)
+        self.frame_label.setObjectName("frameLabel")
+        self.knot_label = QLabel(self)
+        self.knot_label.setObjectName("knotLabel")
+        for w, stretch in ((self.knot_label, 0), (self.frame_label, 0), (self.eval_label, 0)):
+            w.setMinimumWidth(120)
+            bar.addPermanentWidget(w, stretch)
+
+    def _action(self, text: str, slot: Any, shortcut: Any = None, tip: str = "") -> QAction:
+        action = QAction(text, self)
+        if shortcut is not None:
+            if isinstance(shortcut, list):
+                action.setShortcuts(shortcut)
+            else:
+                action.setShortcut(shortcut)
+        if tip:
+            action.setStatusTip(tip)
+        action.triggered.connect(lambda *_: slot())
+        self.addAction(action)
+        return action
+
+    def _build_menus(self) -> None:
+        key = QKeySequence
+        file_menu = self.menuBar().addMenu("&File")
+        self.open_shot_action = self._action("Open &Shot…", self.open_shot_dialog,
+                                             key.StandardKey.Open, "Open a shot (JSON or OpenUSD)")
+        self.open_recipe_action = self._action("Open &Recipe…", self.open_recipe_dialog,
+                                               key("Ctrl+Shift+O"), "Open a recipe (JSON)")
+        self.save_action = self._action("&Save Recipe", self.save_recipe, key.StandardKey.Save)
+        self.save_as_action = self._action("Save Recipe &As…", self.save_recipe_as,
+                                           key("Ctrl+Shift+S"))
+        self.export_action = self._action("&Export Applied Shot…", self.export_shot_dialog,
+                                          key("Ctrl+E"),
+                                          "Write the shot with every target authored as a spline")
+        self.extract_action = self._action("E&xtract Recipe…", self.open_extraction_dialog,
+                                           key("Ctrl+Shift+E"),
+                                           "Extract scale, offset and shift from example animation")
+        self.quit_action = self._action("&Quit", self.close, key.StandardKey.Quit)
+        for a in (self.open_shot_action, self.open_recipe_action, None, self.save_action,
+                  self.save_as_action, self.export_action, None, self.extract_action, None,
+                  self.quit_action):
+            if a is None:
+                file_menu.addSeparator()
+            else:
+                file_menu.addAction(a)
+
+        edit_menu = self.menuBar().addMenu("&Edit")
+        self.undo_action = self._action("&Undo", self.undo, key.StandardKey.Undo)
+        self.redo_action = self._action("&Redo", self.redo, [key("Ctrl+Shift+Z"), key("Ctrl+Y")])
+        self.delete_action = self._action("&Delete Knot", self.delete_selected,
+                                          key(Qt.Key.Key_Delete), "Delete the selected knot")
+        self.add_ingredient_action = self._action("Add &Ingredient",
+                                                  self.ingredient_table.add_ingredient)
+        for a in (self.undo_action, self.redo_action, None, self.delete_action, None,
+                  self.add_ingredient_action, self.extract_action):
+            if a is None:
+                edit_menu.addSeparator()
+            else:
+                edit_menu.addAction(a)
+
+        view_menu = self.menuBar().addMenu("&View")
+        self.frame_all_action = self._action("&Frame All", self.curve_editor.frame_all, key("F"),
+                                             "Fit the curve editor to every visible curve")
+        self.play_action = self._action("&Play / Pause", self.timeline.toggle_play, key("Space"))
+        self.reset_layout_action = self._action("&Reset Layout", self.reset_layout)
+        view_menu.addAction(self.frame_all_action)
+        view_menu.addAction(self.play_action)
+        view_menu.addSeparator()
+        for dock in (self.ingredient_dock, self.chain_dock, self.timeline_dock):
+            view_menu.addAction(dock.toggleViewAction())
+        view_menu.addSeparator()
+        view_menu.addAction(self.reset_layout_action)
+        # Single-key shortcuts must not fire while the animator types into a field.
+        for a in (self.frame_all_action, self.play_action, self.delete_action):
+            a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+
+    # ------------------------------------------------------------------ layout
+    def _restore_layout(self) -> None:
+        geometry = self.settings.value("window/geometry")
+        state = self.settings.value("window/state")
+        if isinstance(geometry, QByteArray | bytes):
+            self.restoreGeometry(QByteArray(geometry))
+        if isinstance(state, QByteArray | bytes):
+            self.restoreState(QByteArray(state), LAYOUT_VERSION)
+
+    def save_layout(self) -> None:
+        """Remember geometry and dock layout in the settings."""
+        if not self._persist_layout:
+            return
+        self.settings.setValue("window/geometry", self.saveGeometry())
+        self.settings.setValue("window/state", self.saveState(LAYOUT_VERSION))
+        self.settings.sync()
+
+    def reset_layout(self) -> None:
+        """Put every dock back where it starts."""
+        self.restoreState(self._default_state, LAYOUT_VERSION)
+        for dock in (self.ingredient_dock, self.chain_dock, self.timeline_dock):
+            dock.show()
+        self._default_sizes()
+
+    def _default_sizes(self) -> None:
+        self.resizeDocks([self.chain_dock], [540], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.chain_dock, self.ingredient_dock], [380, 420],
+                         Qt.Orientation.Vertical)
+        self.resizeDocks([self.timeline_dock], [40], Qt.Orientation.Vertical)
+
+    # ------------------------------------------------------------------ events
+    def _on_event(self, event: Any) -> None:
+        kind = event.kind
+        if kind in ("evaluated", "structure"):
+            self.eval_label.setText(f"eval {event.elapsed_ms:.1f} ms")
+            if event.phase != "changing":
+                self._update_undo_actions()
+                self._schedule_recovery()
+        elif kind == "frame":
+            self._update_frame_label()
+        elif kind == "dirty":
+            self._update_title()
+            self._update_undo_actions()
+            self._schedule_recovery()
+        elif kind == "document":
+            self.eval_label.setText(f"eval {event.elapsed_ms:.1f} ms")
+            self._update_title()
+            self._update_undo_actions()
+            self._update_frame_label()
+            selected = self.ingredient_table.selected()[0]
+            self.curve_editor.set_ingredient(selected if selected >= 0 else None)
+
+    def _on_ingredient_selected(self, index: int) -> None:
+        self.curve_editor.set_ingredient(index if index >= 0 else None)
+
+    def _update_title(self) -> None:
+        doc = self.document
+        shot = Path(doc.shot_path).name if doc.shot_path else "untitled shot"
+        recipe = Path(doc.recipe_path).name if doc.recipe_path else f"{doc.recipe.name} (unsaved)"
+        self.setWindowTitle(f"{shot} · {recipe}[*]")
+        self.setWindowModified(self.is_modified())
+
+    def _update_undo_actions(self) -> None:
+        doc = self.document
+        self.undo_action.setEnabled(doc.can_undo or doc.session is not None)
+        self.redo_action.setEnabled(doc.can_redo)
+        self.undo_action.setText(f"&Undo {doc.undo_text}" if doc.undo_text else "&Undo")
+        self.redo_action.setText(f"&Redo {doc.redo_text}" if doc.redo_text else "&Redo")
+        self.setWindowModified(self.is_modified())
+
+    def _update_frame_label(self) -> None:
+        self.frame_label.setText(f"frame {self.document.frame:g}")
+
+    def _update_knot_label(self) -> None:
+        info = self.curve_editor.selected_knot_info()
+        if info is None:
+            self.knot_label.setText("no knot selected")
+        else:
+            avar, i, t, v = info
+            self.knot_label.setText(f"{avar} knot {i}: t {t:.2f}  v {v:.3f}")
+
+    def show_message(self, text: str) -> None:
+        """A transient status-bar message."""
+        self.statusBar().showMessage(text, 6000)
+
+    # ------------------------------------------------------------------- edits
+    def commit_pending(self) -> None:
+        """End any spinner or drag session so a command sees a settled document."""
+        self.curve_editor.cancel_drag()
+        self.ingredient_table.commit_pending()
+        session = self.document.session
+        if session is not None:
+            session.finish()
+
+    def undo(self) -> None:
+        """Undo the last step (an open spin session is committed first, then undone)."""
+        self.commit_pending()
+        self.document.undo()
+        self._update_undo_actions()
+
+    def redo(self) -> None:
+        """Redo the last undone step."""
+        self.commit_pending()
+        self.document.redo()
+        self._update_undo_actions()
+
+    def delete_selected(self) -> None:
+        """Delete: the selected knot in the curve editor, or the table's selected row
+        when the table has focus."""
+        focus = QApplication.focusWidget()
+        if focus is not None and self.ingredient_table.isAncestorOf(focus):
+            self.ingredient_table.remove_action.trigger()
+            return
+        self.commit_pending()
+        self.curve_editor.delete_selected_knot()
+
+    def open_extraction_dialog(self) -> Any:
+        """Show the extraction dialog (modal); returns it after it closes."""
+        from recipe_editor.qt.extraction_dialog import ExtractionDialog
+
+        self.commit_pending()
+        dialog = ExtractionDialog(self.document, self)
+        dialog.exec()
+        return dialog
+
+    # ------------------------------------------------------------------- files
+    def is_modified(self) -> bool:
+        """Unsaved changes: the document says dirty, or the shot or recipe differ from
+        what was last read or written."""
+        doc = self.document
+        return bool(doc.dirty or doc.shot != self._saved_shot or doc.recipe != self._saved_recipe)
+
+    def _shot_modified(self) -> bool:
+        return self.document.shot != self._saved_shot
+
+    def _recipe_modified(self) -> bool:
+        return self.document.recipe != self._saved_recipe
+
+    def _mark_saved_if_clean(self) -> None:
+        if not self._shot_modified() and not self._recipe_modified():
+            self.document.mark_saved()
+            if self._recovery is not None:
+                self._recovery.clear()
+        self._update_title()
+
+    def _show_load_error(self, what: str, path: str, problems: list[Problem]) -> None:
+        box = QMessageBox(QMessageBox.Icon.Critical, f"Could not open {what}",
+                          f"{Path(path).name} could not be opened; the current document is "
+                          "unchanged.", QMessageBox.StandardButton.Ok, self)
+        box.setObjectName("loadErrorBox")
+        box.setInformativeText(_problems_text(problems))
+        box.setDetailedText("\n".join(str(p) for p in problems))
+        self._show_modal(box)
+
+    def _show_modal(self, box: QMessageBox) -> int:
+        return box.exec()
+
+    def open_shot(self, path: str | os.PathLike[str]) -> bool:
+        """Open a shot (keeping the recipe when it fits, else the one the shot asks for);
+        on failure shows the problems and leaves the document untouched."""
+        from recipe_editor.io.recipe_json import load_recipe
+        from recipe_editor.io.rig_json import find_rig
+        from recipe_editor.io.shots import load_shot
+
+        path = str(path)
+        try:
+            shot = load_shot(path)
+            wanted = recipe_for_shot(shot, path)
+            recipe = load_recipe(wanted) if wanted is not None else None
+        except LoadError as exc:
+            self._show_load_error("the shot", path, exc.problems)
+            return False
+        self.commit_pending()
+        doc = self.document
+        rig = find_rig(shot.character) if shot.character else None
+        recipe_path = str(wanted) if wanted is not None else doc.recipe_path
+        if recipe is None:
+            recipe = doc.recipe
+        try:
+            doc.replace(shot=shot, recipe=recipe, rig=rig, shot_path=path, recipe_path=recipe_path)
+        except ValueError as exc:
+            empty = Recipe(name="untitled", character=shot.character)
+            try:
+                doc.replace(shot=shot, recipe=empty, rig=rig, shot_path=path, recipe_path=None)
+            except ValueError:
+                self._show_load_error("the shot", path, [Problem(path, "", str(exc))])
+                return False
+            self.show_message(f"the recipe does not fit this shot ({exc}); started an empty one")
+        self._saved_shot = doc.shot
+        self._saved_recipe = doc.recipe
+        self._rebind_chain_view()
+        self._update_title()
+        self.show_message(f"opened {Path(path).name}")
+        return True
+
+    def open_recipe(self, path: str | os.PathLike[str]) -> bool:
+        """Open a recipe onto the current shot; failure shows the problems, changes nothing."""
+        from recipe_editor.io.recipe_json import load_recipe
+
+        path = str(path)
+        try:
+            recipe = load_recipe(path)
+        except LoadError as exc:
+            self._show_load_error("the recipe", path, exc.problems)
+            return False
+        self.commit_pending()
+        try:
+            self.document.replace(recipe=recipe, recipe_path=path)
+        except ValueError as exc:
+            self._show_load_error("the recipe", path, [Problem(path, "", str(exc))])
+            return False
+        self._saved_recipe = self.document.recipe
+        self._update_title()
+        self.show_message(f"opened {Path(path).name}")
+        return True
+
+    def _rebind_chain_view(self) -> None:
+        # A new character needs a new rig in the 3D view; the view rebuilds from the document.
+        self.chain_view.set_document(self.document)
+
+    def save_recipe(self) -> bool:
+        """Save the recipe to its file (asks for one when it has none)."""
+        path = self.document.recipe_path
+        from recipe_editor.resources import RESOURCES
+
+        if not path or Path(path).resolve().is_relative_to(RESOURCES.resolve()):
+            # The bundled examples stay pristine: saving them asks where to put a copy.
+            return self.save_recipe_as()
+        return self.save_recipe_to(path)
+
+    def save_recipe_as(self) -> bool:
+        """Ask for a file and save the recipe there."""
+        start = self.document.recipe_path or f"{self.document.recipe.name}.json"
+        path, _ = QFileDialog.getSaveFileName(self, "Save recipe as", start, RECIPE_FILTER)
+        if not path:
+            return False
+        if not path.lower().endswith(".json"):
+            path += ".json"
+        return self.save_recipe_to(path)
+
+    def save_recipe_to(self, path: str | os.PathLike[str]) -> bool:
+        """Write the recipe JSON to ``path`` (atomically); True on success."""
+        from recipe_editor.io.recipe_json import save_recipe
+
+        self.commit_pending()
+        path = str(path)
+        try:
+            save_recipe(self.document.recipe, path)
+        except (OSError, LoadError) as exc:
+            QMessageBox.critical(self, "Could not save the recipe", f"{path}: {exc}")
+            return False
+        self.document.recipe_path = path
+        self._saved_recipe = self.document.recipe
+        self._mark_saved_if_clean()
+        self.show_message(f"saved {Path(path).name}")
+        return True
+
+    def export_shot_dialog(self) -> bool:
+        """Ask for a file and export the applied shot there (JSON or USD by extension)."""
+        doc = self.document
+        start = doc.shot_path or "shot.json"
+        stem = Path(start).with_suffix("")
+        path, chosen = QFileDialog.getSaveFileName(self, "Export applied shot",
+                                                   f"{stem}_applied.json", EXPORT_FILTER)
+        if not path:
+            return False
+        if Path(path).suffix.lower() not in (".json", ".usda", ".usdc", ".usd"):
+            path += ".usda" if "usda" in chosen else ".usdc" if "usdc" in chosen else ".json"
+        return self.export_shot_to(path)
+
+    def export_shot_to(self, path: str | os.PathLike[str]) -> bool:
+        """Write ``document.applied_shot()`` to ``path``; the shot's edits count as saved."""
+        from recipe_editor.io.shots import save_shot
+
+        self.commit_pending()
+        path = str(path)
+        try:
+            save_shot(self.document.applied_shot(), path)
+        except LoadError as exc:
+            QMessageBox.critical(self, "Could not export the shot", _problems_text(exc.problems))
+            return False
+        except OSError as exc:
+            QMessageBox.critical(self, "Could not export the shot", f"{path}: {exc}")
+            return False
+        self._saved_shot = self.document.shot
+        self._mark_saved_if_clean()
+        self.show_message(f"exported {Path(path).name}")
+        return True
+
+    def open_shot_dialog(self) -> bool:
+        """Ask for a shot file and open it (after offering to save unsaved changes)."""
+        if not self.maybe_save():
+            return False
+        start = str(Path(self.document.shot_path).parent) if self.document.shot_path else ""
+        path, _ = QFileDialog.getOpenFileName(self, "Open shot", start, SHOT_FILTER)
+        return bool(path) and self.open_shot(path)
+
+    def open_recipe_dialog(self) -> bool:
+        """Ask for a recipe file and open it (after offering to save unsaved changes)."""
+        if not self.maybe_save():
+            return False
+        start = str(Path(self.document.recipe_path).parent) if self.document.recipe_path else ""
+        path, _ = QFileDialog.getOpenFileName(self, "Open recipe", start, RECIPE_FILTER)
+        return bool(path) and self.open_recipe(path)
+
+    def maybe_save(self) -> bool:
+        """With unsaved changes, ask Save / Discard / Cancel; True when it is fine to go on."""
+        self.commit_pending()
+        if not self.is_modified():
+            return True
+        what = []
+        if self._recipe_modified() or (self.document.dirty and not self._shot_modified()):
+            what.append("the recipe")
+        if self._shot_modified():
+            what.append("the shot's source curves")
+        box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes",
+                          f"Save the changes to {' and '.join(what) or 'the document'}?",
+                          QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
+                          | QMessageBox.StandardButton.Cancel, self)
+        box.setObjectName("unsavedChangesBox")
+        box.setInformativeText("Source-curve edits are saved by exporting the applied shot.")
+        box.setDefaultButton(QMessageBox.StandardButton.Save)
+        answer = self._show_modal(box)
+        if answer == QMessageBox.StandardButton.Cancel:
+            return False
+        if answer == QMessageBox.StandardButton.Discard:
+            return True
+        if ("the recipe" in what) and not self.save_recipe():
+            return False
+        return not self._shot_modified() or self.export_shot_dialog()
+
+    # ------------------------------------------------------------- recovery
+    def _schedule_recovery(self) -> None:
+        if self._recovery is not None and self.is_modified():
+            self._recovery_timer.start()
+
+    def _write_recovery(self) -> None:
+        doc = self.document
+        if self._recovery is None or doc.session is not None or not self.is_modified():
+            return
+        try:
+            self._recovery.write(doc.shot, doc.recipe, doc.shot_path, doc.recipe_path)
+        except OSError as exc:
+            self.show_message(f"could not write the recovery copy: {exc}")
+
+    def offer_recovery(self) -> bool:
+        """If an editor died with unsaved work, offer to restore it; True when restored."""
+        from recipe_editor.model.recovery import load_recovery
+
+        if self._recovery is None:
+            return False
+        for path in self._recovery.orphans():
+            try:
+                found = load_recovery(path)
+            except LoadError:
+                path.unlink(missing_ok=True)
+                continue
+            when = time.strftime("%Y-%m-%d %H:%M", time.localtime(found.saved_at))
+            names = " · ".join(Path(p).name for p in (found.shot_path, found.recipe_path) if p)
+            box = QMessageBox(QMessageBox.Icon.Question, "Restore unsaved work?",
+                              f"An editor closed unexpectedly at {when} with unsaved changes"
+                              f"{' to ' + names if names else ''}. Restore them?",
+                              QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.Discard,
+                              self)
+            box.setObjectName("recoveryBox")
+            answer = self._show_modal(box)
+            if answer == QMessageBox.StandardButton.Yes:
+                try:
+                    self.document.replace(shot=found.shot, recipe=found.recipe,
+                                          shot_path=found.shot_path,
+                                          recipe_path=found.recipe_path)
+                except ValueError as exc:
+                    self.show_message(f"could not restore: {exc}")
+                    return False
+                path.unlink(missing_ok=True)
+                self._rebind_chain_view()
+                # The restored work is unsaved: keep the window marked modified.
+                self._saved_shot = self._saved_recipe = None  # type: ignore[assignment]
+                self._update_title()
+                self._schedule_recovery()
+                return True
+            path.unlink(missing_ok=True)
+        return False
+
+    def grab_window(self) -> Any:
+        """The whole window as a QPixmap (the 3D view included)."""
+        return self.grab()
+
+    # ----------------------------------------------------------------- closing
+    def close_without_saving(self) -> None:
+        """Close and drop unsaved changes, without asking."""
+        self._discard_on_close = True
+        self.close()
+
+    def closeEvent(self, event: QCloseEvent) -> None:
+        if not self._discard_on_close and not self.maybe_save():
+            event.ignore()
+            return
+        self.save_layout()
+        self._recovery_timer.stop()
+        if self._recovery is not None:
+            self._recovery.clear()
+        self.chain_view.shutdown()
+        event.accept()
+
+
+def load_document(shot_path: str | os.PathLike[str] | None,
+                  recipe_path: str | os.PathLike[str] | None = None) -> Any:
+    """A document from files: the shot (default: the bundled example), the given recipe or
+    the one the shot asks for (else an empty one), and the character's rig.
+
+    ``LoadError`` for unreadable files; ``ValueError`` when the recipe does not fit the shot.
+    """
+    from recipe_editor.io.recipe_json import load_recipe
+    from recipe_editor.io.rig_json import find_rig
+    from recipe_editor.io.shots import load_shot
+    from recipe_editor.model.document import Document
+    from recipe_editor.resources import DEFAULT_SHOT
+
+    shot_path = str(shot_path) if shot_path is not None else str(DEFAULT_SHOT)
+    shot = load_shot(shot_path)
+    wanted = Path(recipe_path) if recipe_path is not None else recipe_for_shot(shot, shot_path)
+    recipe = load_recipe(wanted) if wanted is not None else None
+    rig = find_rig(shot.character) if shot.character else None
+    return Document(shot, recipe, rig, shot_path=shot_path,
+                    recipe_path=str(wanted) if wanted is not None else None)

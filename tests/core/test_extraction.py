@@ -1,0 +1,376 @@
+"""Recipe extraction against shots whose answers are known."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from recipe_editor.core.extraction import (
+    AMBIGUITY_RATIO,
+    ExtractionError,
+    ExtractionRow,
+    extract_ingredient,
+    loop_period,
+)
+from recipe_editor.core.recipe import transform_spline
+from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+
+# Shifts grow down the chain (fractional), scales span 0.6 to 1.8, one target is mirrored.
+CHAIN = [  # (shift, scale, offset)
+    (0.4, 0.6, 2.0),
+    (1.7, 0.9, -5.0),
+    (3.25, 1.2, 10.0),
+    (4.9, 1.5, 0.0),
+    (6.6, 1.8, -20.0),
+    (2.8, -1.1, 7.5),  # the opposite fin: mirrored
+]
+NAMES = [f"seg{i}.rz" for i in range(len(CHAIN))]
+
+
+def swim(t: np.ndarray) -> np.ndarray:
+    """A sum of sines with no short exact repeat (periods 31, 17.3 and 11.9 frames)."""
+    return (10.0 * np.sin(2 * np.pi * t / 31.0) + 4.0 * np.sin(2 * np.pi * t / 17.3 + 0.7)
+            + 1.5 * np.sin(2 * np.pi * t / 11.9 + 2.1))
+
+
+def loop_swim(t: np.ndarray, period: float, harmonics: tuple[int, int, int] = (6, 11, 16)
+              ) -> np.ndarray:
+    """A periodic sum of three sines; coprime harmonics leave no shorter period."""
+    w = 2 * np.pi / period
+    h1, h2, h3 = harmonics
+    return (10.0 * np.sin(h1 * w * t) + 4.0 * np.sin(h2 * w * t + 0.7)
+            + 1.5 * np.sin(h3 * w * t + 2.1))
+
+
+def noisy(y: np.ndarray, rng: np.random.Generator, level: float = 0.02) -> np.ndarray:
+    """``y`` plus white noise whose standard deviation is ``level`` times its amplitude."""
+    return y + level * np.max(np.abs(y - y.mean())) * rng.standard_normal(y.size)
+
+
+def chain_shot(seed: int, *, motion: Callable[[np.ndarray], np.ndarray] = swim,
+               times: np.ndarray | None = None, loop: bool = False,
+               turn: Callable[[np.ndarray], np.ndarray] | None = None) -> Shot:
+    rng = np.random.default_rng(seed)
+    t = np.arange(1.0, 241.0) if times is None else times
+    # The noise is 2% of the swim's amplitude; the turn (if any) comes on top.
+    src = noisy(motion(t), rng) + (0.0 if turn is None else turn(t))
+    avars: dict = {"root.rz": BakedAvar(t, src)}
+    for name, (shift, scale, offset) in zip(NAMES, CHAIN, strict=True):
+        avars[name] = BakedAvar(t, noisy(scale * motion(t - shift) + offset, rng))
+    return Shot(fps=24.0, start=float(t[0]), end=float(t[-1]), avars=avars, loop=loop)
+
+
+def assert_chain(rows: Sequence[ExtractionRow], shot: Shot, *, shift_tol: float = 0.1,
+                 scale_rel: float = 0.02, offset_rel: float = 0.01) -> None:
+    """Each row within the acceptance tolerances of CHAIN's known answer."""
+    for row, (shift, scale, offset) in zip(rows, CHAIN, strict=True):
+        y = shot.avars[row.avar].values
+        assert row.shift == pytest.approx(shift, abs=shift_tol), row
+        assert row.scale == pytest.approx(scale, rel=scale_rel), row
+        assert row.offset == pytest.approx(offset, abs=offset_rel * np.ptp(y)), row
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_baked_chain_with_noise_is_recovered(seed: int) -> None:
+    shot = chain_shot(seed)
+    ex = extract_ingredient(shot, "root.rz", NAMES, name="tail")
+    assert_chain(ex.rows, shot)
+    assert ex.rows[5].scale < 0 and ex.rows[5].ncc < 0
+    assert all(r.r2 > 0.98 for r in ex.rows)
+    assert ex.warnings == []
+    ing = ex.ingredient
+    assert ing.name == "tail" and ing.source == "root.rz" and ing.filter is None
+    for tgt, row in zip(ing.targets, ex.rows, strict=True):
+        assert (tgt.avar, tgt.shift, tgt.scale, tgt.offset) == (row.avar, row.shift, row.scale,
+                                                                row.offset)
+        assert tgt.fit is not None and (tgt.fit.r2, tgt.fit.rms) == (row.r2, row.rms)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_looping_clip_is_correlated_circularly(seed: int) -> None:
+    period = 192.0
+    t = np.arange(0.0, period)
+    shot = chain_shot(seed, motion=lambda u: loop_swim(u, period), times=t, loop=True)
+    assert loop_period(shot, [shot.avars["root.rz"]]) == period
+    ex = extract_ingredient(shot, "root.rz", NAMES)
+    assert_chain(ex.rows, shot)
+
+
+def test_a_loop_is_fitted_on_every_frame_across_the_wrap() -> None:
+    """A delayed copy in a loop reads the end of the cycle at its start: circular
+    correlation and wrapped evaluation fit all of it, even half a cycle away."""
+    period = 48.0
+    t = np.arange(0.0, period)
+    src = loop_swim(t, period, (1, 3, 4))
+    avars = {"a.rz": BakedAvar(t, src)}
+    for name, shift in (("b.rz", 5.0), ("c.rz", 20.5), ("d.rz", -23.0)):
+        avars[name] = BakedAvar(t, loop_swim(t - shift, period, (1, 3, 4)))
+    looped = Shot(fps=24, start=0, end=47, loop=True, avars=avars)
+    ex = extract_ingredient(looped, "a.rz", ["b.rz", "c.rz", "d.rz"], min_shift=-24,
+                            max_shift=24)
+    assert [r.shift for r in ex.rows] == pytest.approx([5.0, 20.5, -23.0], abs=0.02)
+    assert ex.rows[0].r2 == pytest.approx(1.0, abs=1e-9)
+    assert all(r.r2 > 0.999 for r in ex.rows)
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_turning_source_needs_the_highpass(seed: int) -> None:
+    """The source also turns slowly (a drift the targets do not have)."""
+
+    def turn(t: np.ndarray) -> np.ndarray:
+        return 40.0 * np.sin(2 * np.pi * t / 400.0) + 0.1 * t
+
+    shot = chain_shot(seed, turn=turn)
+    ex = extract_ingredient(shot, "root.rz", NAMES, highpass=48.0)
+    assert ex.ingredient.filter is not None
+    assert ex.ingredient.filter.type == "highpass"
+    assert ex.ingredient.filter.cutoff_period == 48.0
+    assert_chain(ex.rows, shot)
+    plain = extract_ingredient(shot, "root.rz", NAMES)
+    assert max(abs(r.scale - c[1]) / abs(c[1]) for r, c in zip(plain.rows, CHAIN,
+                                                                 strict=True)) > 0.2
+
+
+def linear_spline(t: np.ndarray, v: np.ndarray) -> Spline:
+    return Spline(tuple(Knot(float(a), float(b), next_interp=Interp.LINEAR)
+                        for a, b in zip(t, v, strict=True)))
+
+
+def test_closed_form_refinement_matches_search_on_exact_evaluation() -> None:
+    """A baked source (closed-form sub-frame refinement) and the same samples as a linear
+    spline (golden-section search over exact spline evaluation) give the same answer."""
+    shot = chain_shot(7)
+    src = shot.avars["root.rz"]
+    as_spline = shot.with_avar("root.rz", linear_spline(src.times, src.values))
+    a = extract_ingredient(shot, "root.rz", NAMES)
+    b = extract_ingredient(as_spline, "root.rz", NAMES)
+    for ra, rb in zip(a.rows, b.rows, strict=True):
+        assert ra.shift == pytest.approx(rb.shift, abs=2e-3)
+        assert ra.scale == pytest.approx(rb.scale, rel=1e-4)
+        assert ra.offset == pytest.approx(rb.offset, abs=1e-3)
+        assert ra.r2 == pytest.approx(rb.r2, abs=1e-6)
+        assert ra.ncc == pytest.approx(rb.ncc, abs=1e-6)
+
+
+def smooth_spline(times: np.ndarray, values: np.ndarray, loop: bool = False) -> Spline:
+    slopes = np.gradient(values, times)
+    knots = []
+    for i, (t, v) in enumerate(zip(times, values, strict=True)):
+        w_pre = (t - times[i - 1]) / 3 if i else 1.0
+        w_post = (times[i + 1] - t) / 3 if i + 1 < times.size else 1.0
+        knots.append(Knot(float(t), float(v), pre_tan_width=w_pre, pre_tan_slope=slopes[i],
+                          post_tan_width=w_post, post_tan_slope=slopes[i]))
+    ex = Extrapolation(ExtrapMode.LOOP_REPEAT) if loop else Extrapolation()
+    return Spline(tuple(knots), ex, ex)
+
+
+@pytest.mark.parametrize("loop", [False, True])
+def test_keyframed_targets_made_by_the_recipe_formula_are_recovered_exactly(loop: bool) -> None:
+    if loop:
+        kt = np.arange(0.0, 49.0, 4.0)
+        vals = loop_swim(kt, 48.0, (1, 3, 4))
+        vals[-1] = vals[0]
+        start, end = 0.0, 47.0
+    else:
+        kt = np.arange(1.0, 242.0, 6.0)
+        vals = swim(kt)
+        start, end = 1.0, 240.0
+    src = smooth_spline(kt, vals, loop)
+    avars: dict = {"root.rz": src}
+    for name, (shift, scale, offset) in zip(NAMES, CHAIN, strict=True):
+        avars[name] = transform_spline(src, scale, offset, shift)
+    shot = Shot(fps=24, start=start, end=end, avars=avars)
+    if loop:
+        assert loop_period(shot, [src]) == 48.0
+    ex = extract_ingredient(shot, "root.rz", NAMES)
+    for row, (shift, scale, offset) in zip(ex.rows, CHAIN, strict=True):
+        assert row.shift == pytest.approx(shift, abs=2e-3)
+        assert row.scale == pytest.approx(scale, rel=1e-4)
+        assert row.offset == pytest.approx(offset, abs=1e-2)
+        assert row.r2 > 0.999999
+
+
+def test_sign_convention_positive_shift_delays_the_target() -> None:
+    t = np.arange(0.0, 200.0)
+    shot = Shot(fps=24, start=0, end=199, avars={
+        "a.rz": BakedAvar(t, swim(t)),
+        "late.rz": BakedAvar(t, swim(t - 3.0)),
+        "early.rz": BakedAvar(t, swim(t + 3.0)),
+    })
+    ex = extract_ingredient(shot, "a.rz", ["late.rz", "early.rz"])
+    assert ex.rows[0].shift == pytest.approx(3.0, abs=1e-6)
+    assert ex.rows[1].shift == pytest.approx(-3.0, abs=1e-6)
+
+
+def test_each_target_is_extracted_as_if_alone() -> None:
+    shot = chain_shot(8)
+    together = extract_ingredient(shot, "root.rz", NAMES)
+    for name, row in zip(NAMES, together.rows, strict=True):
+        alone = extract_ingredient(shot, "root.rz", [name]).rows[0]
+        assert alone.shift == pytest.approx(row.shift, abs=1e-12)
+        assert alone.scale == pytest.approx(row.scale, rel=1e-12)
+        assert alone.r2 == pytest.approx(row.r2, abs=1e-12)
+
+
+@settings(max_examples=40)
+@given(
+    shift=st.floats(-9.0, 9.0),
+    scale=st.floats(0.3, 3.0),
+    mirrored=st.booleans(),
+    offset=st.floats(-50.0, 50.0),
+)
+def test_any_noise_free_delayed_copy_is_recovered(shift: float, scale: float, mirrored: bool,
+                                                   offset: float) -> None:
+    t = np.arange(0.0, 160.0)
+    k = -scale if mirrored else scale
+    shot = Shot(fps=24, start=0, end=159, avars={
+        "a.rz": BakedAvar(t, swim(t)),
+        "b.rz": BakedAvar(t, k * swim(t - shift) + offset),
+    })
+    row = extract_ingredient(shot, "a.rz", ["b.rz"]).rows[0]
+    # Linear sampling of the source is the only error left: a few hundredths of a frame.
+    assert row.shift == pytest.approx(shift, abs=0.05)
+    assert row.scale == pytest.approx(k, rel=0.01)
+    assert row.offset == pytest.approx(offset, abs=0.01 * abs(k) * 30)
+
+
+def test_min_and_max_shift_bound_the_search_and_warn_on_the_edge() -> None:
+    shot = chain_shot(9)
+    ex = extract_ingredient(shot, "root.rz", ["seg4.rz"], min_shift=-2.0, max_shift=3.5)
+    assert -2.0 <= ex.rows[0].shift <= 3.5
+    assert ex.rows[0].shift == pytest.approx(3.5)
+    assert any("edge of the search window" in w and "seg4.rz" in w for w in ex.warnings)
+    inside = extract_ingredient(shot, "root.rz", ["seg4.rz"], min_shift=0.0, max_shift=12.0)
+    assert not any("edge" in w for w in inside.warnings)
+
+
+def test_a_periodic_motion_makes_the_shift_ambiguous() -> None:
+    def cycle(u: np.ndarray) -> np.ndarray:  # repeats every 20 frames; its mirror does not
+        return 10 * np.sin(2 * np.pi * u / 20.0) + 5 * np.sin(4 * np.pi * u / 20.0 + 1.0)
+
+    t = np.arange(0.0, 400.0)
+    shot = Shot(fps=24, start=0, end=399, avars={
+        "a.rz": BakedAvar(t, cycle(t)),
+        "b.rz": BakedAvar(t, cycle(t - 2.0)),
+    })
+    ex = extract_ingredient(shot, "a.rz", ["b.rz"])
+    assert ex.rows[0].shift == pytest.approx(2.0, abs=1e-3)
+    assert any("ambiguous" in w and "20.0 frames" in w for w in ex.warnings)
+    narrow = extract_ingredient(shot, "a.rz", ["b.rz"], min_shift=-5, max_shift=5)
+    assert not any("ambiguous" in w for w in narrow.warnings)
+    assert AMBIGUITY_RATIO < 1.0
+
+
+def test_flat_source_flat_target_and_poor_fit_are_warned() -> None:
+    t = np.arange(0.0, 100.0)
+    rng = np.random.default_rng(3)
+    shot = Shot(fps=24, start=0, end=99, avars={
+        "a.rz": BakedAvar(t, swim(t)),
+        "still.rz": BakedAvar(t, np.full(t.size, 4.0)),
+        "noise.rz": BakedAvar(t, rng.standard_normal(t.size)),
+        "flat.rz": BakedAvar(t, np.zeros(t.size)),
+    })
+    ex = extract_ingredient(shot, "a.rz", ["still.rz", "noise.rz"])
+    still, noise = ex.rows
+    assert (still.scale, still.shift) == (0.0, 0.0)
+    assert still.offset == pytest.approx(4.0)
+    assert any("still.rz is flat" in w for w in ex.warnings)
+    assert noise.r2 < 0.9
+    assert any("noise.rz: poor fit" in w for w in ex.warnings)
+    flat = extract_ingredient(shot, "flat.rz", ["noise.rz"])
+    assert any("source flat.rz is flat" in w for w in flat.warnings)
+    assert flat.rows[0].scale == 0.0
+    assert flat.rows[0].offset == pytest.approx(float(np.mean(shot.avars["noise.rz"].values)))
+
+
+def test_highpass_that_leaves_nothing_is_warned() -> None:
+    t = np.arange(0.0, 200.0)
+    slow = 20 * np.sin(2 * np.pi * t / 1000.0)
+    shot = Shot(fps=24, start=0, end=199, avars={
+        "a.rz": BakedAvar(t, slow * 0 + 3.0 * t / 200.0), "b.rz": BakedAvar(t, swim(t))})
+    ex = extract_ingredient(shot, "a.rz", ["b.rz"], highpass=10.0)
+    assert any("no motion faster than the high-pass" in w for w in ex.warnings)
+
+
+@pytest.mark.parametrize(
+    ("source", "targets", "kwargs", "message"),
+    [
+        ("nope.rz", ["seg0.rz"], {}, "unknown avar 'nope.rz'"),
+        ("root.rz", ["seg0.rz", "ghost.rx"], {}, "unknown avar 'ghost.rx'"),
+        ("root.rz", ["root.rz"], {}, "cannot be a target of itself"),
+        ("root.rz", ["seg0.rz", "seg0.rz"], {}, "listed twice"),
+        ("root.rz", [], {}, "no target avars"),
+        ("root.rz", ["seg0.rz"], {"min_shift": 3.0, "max_shift": 1.0}, "greater than"),
+        ("root.rz", ["seg0.rz"], {"min_shift": 0.2, "max_shift": 0.8}, "no whole-frame lag"),
+        ("root.rz", ["seg0.rz"], {"highpass": 0.0}, "must be > 0"),
+        ("root.rz", ["seg0.rz"], {"max_shift": float("nan")}, "finite"),
+    ],
+)
+def test_bad_requests_raise_a_clear_error(source: str, targets: list[str], kwargs: dict,
+                                          message: str) -> None:
+    with pytest.raises(ExtractionError, match=message):
+        extract_ingredient(chain_shot(0), source, targets, **kwargs)
+
+
+def test_too_short_a_shot_is_refused() -> None:
+    t = np.arange(0.0, 4.0)
+    shot = Shot(fps=24, start=0, end=3, avars={"a.rz": BakedAvar(t, t), "b.rz": BakedAvar(t, t)})
+    with pytest.raises(ExtractionError, match="at least"):
+        extract_ingredient(shot, "a.rz", ["b.rz"])
+
+
+def test_baked_avars_off_the_frame_grid_are_evaluated_exactly() -> None:
+    """Samples every half frame: evaluated (linearly) at the shot's frames, not assumed."""
+    t = np.arange(0.0, 200.0, 0.5)
+    shot = Shot(fps=24, start=0, end=199, avars={
+        "a.rz": BakedAvar(t, swim(t)), "b.rz": BakedAvar(t, 1.4 * swim(t - 2.25) + 3.0)})
+    row = extract_ingredient(shot, "a.rz", ["b.rz"]).rows[0]
+    assert row.shift == pytest.approx(2.25, abs=0.02)
+    assert row.scale == pytest.approx(1.4, rel=0.005)
+
+
+def test_a_looping_source_spline_over_several_cycles_is_correlated_as_it_plays() -> None:
+    """The source loops every 48 frames but the shot (and its baked tail) runs 5 cycles
+    and drifts: not one cycle, so the whole shot is correlated, not folded onto one loop."""
+    kt = np.arange(0.0, 49.0, 4.0)
+    vals = loop_swim(kt, 48.0, (1, 3, 4))
+    vals[-1] = vals[0]
+    src = smooth_spline(kt, vals, loop=True)
+    t = np.arange(0.0, 240.0)
+    tail = transform_spline(src, 1.3, 2.0, 3.5)
+    shot = Shot(fps=24, start=0, end=239, avars={
+        "root.rz": src, "tail.rz": BakedAvar(t, tail.eval(t) + 0.005 * (t - 120.0))})
+    assert loop_period(shot, [src]) is None
+    assert loop_period(Shot(start=0, end=47), [src]) == 48.0
+    assert loop_period(Shot(start=0, end=239, loop=True), [src]) == 48.0
+    row = extract_ingredient(shot, "root.rz", ["tail.rz"]).rows[0]
+    assert row.shift == pytest.approx(3.5, abs=0.02)
+    assert row.scale == pytest.approx(1.3, rel=0.01)
+    assert row.offset == pytest.approx(2.0, abs=0.1)
+
+
+def test_the_bundled_fish_recipe_is_recovered_from_the_shot_it_animates() -> None:
+    """Apply the bundled swim recipe (high-pass, turns on the root) to the bundled fish,
+    then extract each ingredient back from the result with the same high-pass."""
+    from recipe_editor.core.recipe import applied_shot
+    from recipe_editor.io.recipe_json import load_recipe
+    from recipe_editor.io.shots import load_shot
+    from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT
+
+    recipe = load_recipe(DEFAULT_RECIPE)
+    shot = applied_shot(recipe, load_shot(DEFAULT_SHOT))
+    t = shot.frames()
+    for ing in recipe.ingredients:
+        cutoff = ing.filter.cutoff_period if ing.filter is not None else None
+        ex = extract_ingredient(shot, ing.source, [tg.avar for tg in ing.targets],
+                                highpass=cutoff)
+        for tgt, row in zip(ing.targets, ex.rows, strict=True):
+            span = float(np.ptp(shot.avars[tgt.avar].eval(t)))
+            assert row.shift == pytest.approx(tgt.shift, abs=0.1), row
+            assert row.scale == pytest.approx(tgt.scale, rel=0.02), row
+            assert row.offset == pytest.approx(tgt.offset, abs=0.01 * span), row

@@ -1,0 +1,215 @@
+"""The corpus of broken files: each is refused with the message (and JSON path) it must give.
+
+Also the limits of ``docs/robustness.md``: sizes checked before a byte is parsed, the
+nesting limit, number ranges named in messages, and no code execution on load.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import recipe_editor
+from recipe_editor.io import jsonload
+from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.recipe_json import load_recipe
+from recipe_editor.io.rig_json import load_rig
+from recipe_editor.io.shot_json import load_shot_json
+from recipe_editor.io.shots import load_shot
+from recipe_editor.io.usd import read_usd
+
+BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
+EXPECTED: dict[str, dict[str, Any]] = json.loads((BAD / "expected.json").read_text("utf-8"))
+LOADERS = {"recipe": load_recipe, "shot": load_shot_json, "rig": load_rig, "usd": read_usd}
+NOT_CASES = {"expected.json", "make_corpus.py"}
+
+
+def problems_of(name: str) -> list[Problem]:
+    """The problems the right loader raises for corpus file ``name`` (fails if it loads)."""
+    path = BAD / name
+    with pytest.raises(LoadError) as info:
+        LOADERS[EXPECTED[name]["kind"]](path)
+    return info.value.problems
+
+
+def matches(problem: Problem, expected: dict[str, Any]) -> bool:
+    return problem.path == expected["path"] and all(m in problem.message
+                                                    for m in expected["message"])
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_each_bad_file_is_refused_with_its_message(name: str) -> None:
+    problems = problems_of(name)
+    assert all(p.file == str(BAD / name) for p in problems), problems
+    assert all(p.message and "\n" not in p.message for p in problems), problems
+    assert any(matches(p, EXPECTED[name]) for p in problems), (
+        f"{name}: wanted {EXPECTED[name]}, got {[(p.path, p.message) for p in problems]}")
+
+
+def test_corpus_is_complete_and_covers_every_loader() -> None:
+    on_disk = {p.name for p in BAD.iterdir() if p.is_file()} - NOT_CASES
+    assert on_disk == set(EXPECTED)
+    assert len(EXPECTED) >= 40
+    kinds = [e["kind"] for e in EXPECTED.values()]
+    for kind in LOADERS:
+        assert kinds.count(kind) >= 10, kind
+    assert all(p.stat().st_size < 1024 * 1024 for p in BAD.iterdir())
+
+
+def test_committed_corpus_is_what_make_corpus_writes(tmp_path: Path) -> None:
+    spec = importlib.util.spec_from_file_location("make_corpus", BAD / "make_corpus.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.build(tmp_path)
+    for made in tmp_path.iterdir():
+        assert made.read_bytes() == (BAD / made.name).read_bytes(), made.name
+
+
+def test_usd_corpus_files_are_refused_through_load_shot() -> None:
+    for name, e in EXPECTED.items():
+        if e["kind"] == "usd":
+            with pytest.raises(LoadError) as info:
+                load_shot(BAD / name)
+            assert any(matches(p, e) for p in info.value.problems), name
+
+
+_RANGE = re.compile(r"is out of range: must be (in [\[(]-?[\d.e+]+, -?[\d.e+]+[\])]|[<>]=? -?\d)")
+
+
+@pytest.mark.parametrize("name", sorted(n for n in EXPECTED if "range" in n or "cutoff" in n
+                                        or "fps" in n or "huge" in n or "above" in n))
+def test_numbers_out_of_range_name_the_range(name: str) -> None:
+    assert any(_RANGE.search(p.message) for p in problems_of(name)), problems_of(name)
+
+
+# ---------------------------------------------------------------- size and depth limits
+
+
+def _sparse(path: Path, size: int) -> Path:
+    """A file of ``size`` bytes that costs no disk (sparse), starting like JSON."""
+    with path.open("wb") as fh:
+        fh.write(b'{"format": "animation-shot", "avars": [')
+        fh.truncate(size)
+    return path
+
+
+@pytest.fixture
+def no_parsing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Any attempt to read or parse a file's content fails the test."""
+    def refuse(*_: object, **__: object) -> None:
+        raise AssertionError("the file was read or parsed before its size was checked")
+
+    monkeypatch.setattr(jsonload.json, "loads", refuse)
+    monkeypatch.setattr(jsonload, "_max_depth", refuse)
+    monkeypatch.setattr(Path, "open", refuse)
+    monkeypatch.setattr(Path, "read_bytes", refuse)
+    import pxr.Sdf
+    monkeypatch.setattr(pxr.Sdf.Layer, "OpenAsAnonymous", refuse)
+
+
+@pytest.mark.parametrize(("kind", "suffix"), [("recipe", ".json"), ("shot", ".json"),
+                                              ("rig", ".json"), ("usd", ".usda"),
+                                              ("usd", ".usdc")])
+def test_a_60_mb_file_is_refused_before_it_is_read(tmp_path: Path, kind: str, suffix: str,
+                                                   request: pytest.FixtureRequest) -> None:
+    path = _sparse(tmp_path / f"huge{suffix}", 60 * 1024 * 1024)
+    request.getfixturevalue("no_parsing")
+    with pytest.raises(LoadError) as info:
+        LOADERS[kind](path)
+    (problem,) = info.value.problems
+    assert problem.file == str(path)
+    assert "60 MB" in problem.message and "limit" in problem.message, problem
+
+
+def test_size_limits_are_those_documented() -> None:
+    doc = (Path(recipe_editor.__file__).parents[1] / "docs" / "robustness.md").read_text("utf-8")
+    from recipe_editor.io import rig_json
+
+    mb = 1024 * 1024
+    assert f"{jsonload.MAX_RECIPE_BYTES // mb} MB" in doc
+    assert f"{jsonload.MAX_SHOT_BYTES // mb} MB" in doc
+    assert f"{rig_json.MAX_BYTES // mb} MB" in doc
+    assert f"{jsonload.MAX_DEPTH} levels" in doc
+
+
+def test_nesting_limit_is_exact(tmp_path: Path) -> None:
+    limit = jsonload.MAX_DEPTH
+    ok = tmp_path / "ok.json"
+    ok.write_text("[" * limit + "]" * limit)
+    assert jsonload.read_json(ok, max_bytes=10_000) == _nest(limit)
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * (limit + 1) + "]" * (limit + 1))
+    with pytest.raises(LoadError, match=f"nested {limit + 1} levels deep; the limit is {limit}"):
+        jsonload.read_json(deep, max_bytes=10_000)
+
+
+def _nest(depth: int) -> Any:
+    value: Any = []
+    for _ in range(depth - 1):
+        value = [value]
+    return value
+
+
+def test_a_million_levels_of_nesting_is_refused_without_recursion(tmp_path: Path) -> None:
+    path = tmp_path / "recipe.json"
+    path.write_text("[" * 1_000_000 + "]" * 1_000_000)
+    with pytest.raises(LoadError, match="the limit is"):
+        load_recipe(path)
+
+
+def test_huge_integers_are_refused_with_their_path(tmp_path: Path) -> None:
+    # Python itself refuses to parse integers over 4300 digits (with a ValueError).
+    path = tmp_path / "recipe.json"
+    path.write_text('{"format": "animation-recipe", "version": 1, "name": "n", "ingredients": [],'
+                    f' "metadata": {{"a": {"9" * 5000}, "b": {10**400}, "c": {10**300}}}}}')
+    with pytest.raises(LoadError) as info:
+        load_recipe(path)
+    assert [p.path for p in info.value.problems] == ["$.metadata.a", "$.metadata.b"]
+    assert all("too large for a double" in p.message for p in info.value.problems)
+
+
+# ---------------------------------------------------------------- no code runs on load
+
+_FORBIDDEN_CALLS = {"eval", "exec", "compile", "__import__", "execfile"}
+_FORBIDDEN_MODULES = {"pickle", "cPickle", "dill", "cloudpickle", "marshal", "shelve", "yaml",
+                      "joblib"}
+
+
+def _package_sources() -> list[Path]:
+    return sorted(Path(recipe_editor.__file__).parent.rglob("*.py"))
+
+
+def test_package_never_evaluates_or_unpickles() -> None:
+    found: list[str] = []
+    for path in _package_sources():
+        text = path.read_text("utf-8")
+        if re.search(r"\bpickle\b|allow_pickle\s*=\s*True", text):
+            found.append(f"{path}: mentions pickle")
+        for node in ast.walk(ast.parse(text, filename=str(path))):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+                    and node.func.id in _FORBIDDEN_CALLS:
+                found.append(f"{path}:{node.lineno}: calls {node.func.id}()")
+            elif isinstance(node, ast.Import):
+                found += [f"{path}:{node.lineno}: imports {a.name}" for a in node.names
+                          if a.name.split(".")[0] in _FORBIDDEN_MODULES]
+            elif isinstance(node, ast.ImportFrom) and node.module \
+                    and node.module.split(".")[0] in _FORBIDDEN_MODULES:
+                found.append(f"{path}:{node.lineno}: imports from {node.module}")
+    assert len(_package_sources()) > 20
+    assert found == []
+
+
+def test_the_forbidden_call_scan_finds_what_it_looks_for() -> None:
+    """The scan above would see an eval, an exec and a pickle import if one were there."""
+    tree = ast.parse("import pickle\nfrom marshal import loads\nx = eval('1')\nexec('y = 2')\n")
+    calls = [n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call)
+             and isinstance(n.func, ast.Name) and n.func.id in _FORBIDDEN_CALLS]
+    imports = [n for n in ast.walk(tree) if isinstance(n, ast.Import | ast.ImportFrom)]
+    assert calls == ["eval", "exec"] and len(imports) == 2

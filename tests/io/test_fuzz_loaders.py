@@ -1,0 +1,353 @@
+"""Fuzzing every loader with structural and byte-level mutations of real files.
+
+The one promise checked: whatever bytes a file holds, a loader either returns its
+value or raises :class:`LoadError` (every problem naming the file); no other
+exception ever escapes. A value that does load must hold only finite numbers and
+save again (``docs/robustness.md``).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from recipe_editor.core.rig import Rig
+from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.io.errors import LoadError
+from recipe_editor.io.recipe_json import dump_recipe, load_recipe
+from recipe_editor.io.rig_json import dump_rig, load_rig
+from recipe_editor.io.shot_json import dump_shot, load_shot_json
+from recipe_editor.io.usd import read_usd, write_usd
+
+GOOD = Path(__file__).resolve().parents[1] / "data" / "good"
+
+Loader = Callable[[Path], Any]
+LOADERS: dict[str, Loader] = {"recipe": load_recipe, "shot": load_shot_json, "rig": load_rig}
+
+# Hypothesis re-runs each test body many times with one shared folder, so the fixture
+# that provides it must outlive a single example.
+FUZZ_SETTINGS = {"deadline": None, "suppress_health_check": [HealthCheck.function_scoped_fixture,
+                                                             HealthCheck.too_slow]}
+
+
+def _good(kind: str) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(GOOD.glob(f"{kind}_*.json"))}
+
+
+GOOD_BYTES = {kind: _good(kind) for kind in LOADERS}
+GOOD_DOCS = {kind: {n: json.loads(b) for n, b in files.items()}
+             for kind, files in GOOD_BYTES.items()}
+
+
+def test_good_files_load() -> None:
+    """The seeds of every mutation are themselves valid (or the fuzzing proves little)."""
+    for kind, files in GOOD_BYTES.items():
+        assert len(files) >= 2, kind
+        for name in files:
+            LOADERS[kind](GOOD / name)
+
+
+# ---------------------------------------------------------------- mutations
+
+_RAW = "@@raw:{}@@"
+# Tokens written verbatim into the JSON text: the non-finite literals Python's json reads,
+# overflowing and huge numbers, and a big integer no double holds.
+RAW_TOKENS = ("NaN", "Infinity", "-Infinity", "1e999", "-1e999", "1e308", "-1.7976931348623157e308",
+              str(10**400), str(-(10**400)), "4.9e-324", "-0", "1e-400", "1" + "0" * 5000)
+WRONG_VALUES: tuple[Any, ...] = ("", "x", "1.5", "NaN", "root.rz", [], [1.0, 2.0], {}, {"a": 1},
+                                 None, True, False, 0, -1, 1.5, -1e12, 2**63, 10**30)
+
+
+def _raw(token: str) -> str:
+    return _RAW.format(token)
+
+
+def to_text(doc: Any) -> str:
+    """``doc`` as JSON, with raw-token placeholders written as the bare tokens."""
+    text = json.dumps(doc, ensure_ascii=False, indent=1)
+    text = re.sub(r'"@@deep:(\d+)@@"', lambda m: _nested_text(int(m.group(1))), text)
+    return re.sub(r'"@@raw:([^@"]+)@@"', r"\1", text)
+
+
+def _locations(doc: Any) -> list[tuple[Any, Any]]:
+    """``(None, None)`` then every (container, key-or-index) in ``doc``."""
+    out: list[tuple[Any, Any]] = [(None, None)]
+    stack = [doc]
+    while stack:
+        node = stack.pop()
+        items = node.items() if isinstance(node, dict) else enumerate(node) \
+            if isinstance(node, list) else ()
+        for k, v in items:
+            out.append((node, k))
+            if isinstance(v, dict | list):
+                stack.append(v)
+    return out
+
+
+def _nested_text(depth: int) -> str:
+    """``depth`` levels of alternating objects and arrays around a number, as text (the
+    json module's encoder recurses, so it cannot write what the loaders must refuse)."""
+    opens = "".join("[" if i % 2 else '{"k": ' for i in range(depth))
+    closes = "".join("]" if i % 2 else "}" for i in reversed(range(depth)))
+    return f"{opens}1.0{closes}"
+
+
+MUTATIONS = ("delete", "wrong_type", "raw_number", "reverse", "duplicate_item", "deep",
+             "unknown_key", "swap_type_of_number", "empty_container")
+
+
+@st.composite
+def structural_mutation(draw: st.DrawFn, kind: str) -> tuple[str, str, list[str]]:
+    """A good file of ``kind`` with 1-3 structural mutations: (seed name, text, what was done)."""
+    name = draw(st.sampled_from(sorted(GOOD_DOCS[kind])))
+    # The document sits in a one-item box so the root is mutated like any other value.
+    box = [copy.deepcopy(GOOD_DOCS[kind][name])]
+    done: list[str] = []
+    for _ in range(draw(st.integers(1, 3))):
+        locs = _locations(box)
+        parent, key = locs[draw(st.integers(1, len(locs) - 1))]
+        value = parent[key]
+        what = draw(st.sampled_from(MUTATIONS))
+        done.append(f"{what} at {key!r}")
+        if what == "delete":
+            del parent[key]
+            if not box:
+                box.append(None)
+        elif what == "wrong_type":
+            parent[key] = draw(st.sampled_from(WRONG_VALUES))
+        elif what == "raw_number":
+            parent[key] = _raw(draw(st.sampled_from(RAW_TOKENS)))
+        elif what == "swap_type_of_number":
+            # A number written as a string, a string as a number: the commonest hand-edit slip.
+            parent[key] = str(value) if isinstance(value, int | float) else 1.0
+        elif what == "reverse" and isinstance(value, list):
+            value.reverse()
+        elif what == "duplicate_item" and isinstance(value, list) and value:
+            i = draw(st.integers(0, len(value) - 1))
+            value.insert(i, copy.deepcopy(value[i]))
+        elif what == "deep":
+            depth = draw(st.sampled_from((20, 60, 98, 99, 100, 101, 150, 3000)))
+            parent[key] = f"@@deep:{depth}@@"
+        elif what == "unknown_key" and isinstance(value, dict):
+            value[draw(st.sampled_from(("extra", "Time", "format", "", "é")))] = 1.0
+        elif what == "empty_container":
+            parent[key] = {} if isinstance(value, dict) else []
+    doc = box[0]
+    text = to_text(doc)
+    if draw(st.booleans()) and draw(st.integers(0, 4)) == 0:
+        # Duplicate keys cannot live in a dict: add one to the text of the first object.
+        text = re.sub(r'\{\s*("[^"]*")\s*:', lambda m: f"{{{m.group(1)}: 0, {m.group(1)}:",
+                      text, count=1)
+        done.append("duplicate key")
+    return name, text, done
+
+
+@st.composite
+def byte_mutation(draw: st.DrawFn, files: dict[str, bytes]) -> tuple[str, bytes, str]:
+    """A good file truncated, with bytes flipped, inserted or deleted, or lines shuffled."""
+    name = draw(st.sampled_from(sorted(files)))
+    data = bytearray(files[name])
+    what = draw(st.sampled_from(("truncate", "flip", "insert", "delete", "drop_line",
+                                 "repeat_line", "nul")))
+    n = len(data)
+    if what == "truncate":
+        data = data[:draw(st.integers(0, n - 1))]
+    elif what == "flip":
+        for _ in range(draw(st.integers(1, 8))):
+            i = draw(st.integers(0, n - 1))
+            data[i] = draw(st.integers(0, 255))
+    elif what == "insert":
+        i = draw(st.integers(0, n))
+        data[i:i] = draw(st.binary(min_size=1, max_size=16))
+    elif what == "delete":
+        i = draw(st.integers(0, n - 1))
+        del data[i:i + draw(st.integers(1, 64))]
+    elif what in ("drop_line", "repeat_line"):
+        lines = bytes(data).splitlines(keepends=True)
+        i = draw(st.integers(0, len(lines) - 1))
+        if what == "drop_line":
+            del lines[i]
+        else:
+            lines.insert(i, lines[i])
+        data = bytearray(b"".join(lines))
+    else:
+        data[draw(st.integers(0, n - 1))] = 0
+    return name, bytes(data), what
+
+
+# ---------------------------------------------------------------- the promise
+
+
+def _finite_numbers(value: Any) -> bool:
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, float) and not math.isfinite(v):
+            return False
+        if isinstance(v, dict):
+            stack.extend(v.values())
+        elif isinstance(v, list | tuple):
+            stack.extend(v)
+    return True
+
+
+def _check_loaded(value: Any) -> None:
+    """A loaded value is usable: finite everywhere and savable again."""
+    if isinstance(value, Shot):
+        assert math.isfinite(value.fps) and value.fps > 0
+        assert math.isfinite(value.start) and math.isfinite(value.end)
+        assert value.start <= value.end
+        for avar in value.avars.values():
+            if isinstance(avar, BakedAvar):
+                assert all(map(math.isfinite, avar.times.tolist() + avar.values.tolist()))
+            else:
+                for k in avar.knots:
+                    nums = [k.time, k.value, k.pre_tan_width, k.pre_tan_slope, k.post_tan_width,
+                            k.post_tan_slope, 0.0 if k.pre_value is None else k.pre_value]
+                    assert all(map(math.isfinite, nums)), k
+        assert _finite_numbers(value.metadata)
+        dump_shot(value)
+    elif isinstance(value, Rig):
+        dump_rig(value)
+    else:
+        for ing in value.ingredients:
+            for t in ing.targets:
+                assert all(map(math.isfinite, (t.scale, t.offset, t.shift))), t
+            if ing.filter is not None:
+                assert math.isfinite(ing.filter.cutoff_period) and ing.filter.cutoff_period > 0
+        dump_recipe(value)
+
+
+def load_or_refuse(loader: Loader, path: Path) -> Any:
+    """Load ``path``: the value, or ``None`` after checking the LoadError is well formed.
+
+    Any other exception propagates and fails the test, with Hypothesis's minimal example.
+    """
+    try:
+        value = loader(path)
+    except LoadError as exc:
+        event("refused")
+        assert exc.problems, "a LoadError must carry at least one problem"
+        for p in exc.problems:
+            assert p.file == str(path), p
+            assert isinstance(p.message, str) and p.message.strip(), p
+        return None
+    event("loaded")
+    _check_loaded(value)
+    return value
+
+
+@pytest.fixture(scope="module")
+def fuzz_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("fuzz")
+
+
+# Example counts: ~1300 in all, about 15 s alone on a 2-core machine.
+@pytest.mark.parametrize("kind", sorted(LOADERS))
+@settings(max_examples=200, **FUZZ_SETTINGS)
+@given(data=st.data())
+def test_structural_mutations_only_raise_load_error(kind: str, data: st.DataObject,
+                                                    fuzz_dir: Path) -> None:
+    _, text, _ = data.draw(structural_mutation(kind))
+    path = fuzz_dir / f"{kind}.json"
+    path.write_text(text, encoding="utf-8")
+    load_or_refuse(LOADERS[kind], path)
+
+
+@pytest.mark.parametrize("kind", sorted(LOADERS))
+@settings(max_examples=120, **FUZZ_SETTINGS)
+@given(data=st.data())
+def test_byte_mutations_only_raise_load_error(kind: str, data: st.DataObject,
+                                              fuzz_dir: Path) -> None:
+    _, blob, _ = data.draw(byte_mutation(GOOD_BYTES[kind]))
+    path = fuzz_dir / f"{kind}_bytes.json"
+    path.write_bytes(blob)
+    load_or_refuse(LOADERS[kind], path)
+
+
+# ---------------------------------------------------------------- USD
+
+
+class Seeds(dict):
+    """File name -> bytes, shown by name only (Hypothesis prints a failing test's arguments)."""
+
+    def __repr__(self) -> str:
+        return f"Seeds({sorted(self)})"
+
+
+def _usda_seeds(folder: Path) -> Seeds:
+    seeds = Seeds()
+    for name in sorted(GOOD_BYTES["shot"]):
+        out = folder / (Path(name).stem + ".usda")
+        write_usd(load_shot_json(GOOD / name), out)
+        seeds[out.name] = out.read_bytes()
+    return seeds
+
+
+@pytest.fixture(scope="module")
+def usda_seeds(fuzz_dir: Path) -> Seeds:
+    return _usda_seeds(fuzz_dir)
+
+
+def test_usda_seeds_load(usda_seeds: dict[str, bytes], fuzz_dir: Path) -> None:
+    for name in usda_seeds:
+        assert isinstance(read_usd(fuzz_dir / name), Shot)
+
+
+_USD_NUMBER = re.compile(rb"(?<![\w.])-?\d+(?:\.\d+)?(?:e-?\d+)?(?![\w.])")
+USD_REPLACEMENTS = (b"nan", b"inf", b"-inf", b"1e999", b"1e308", str(10**400).encode(), b"\"x\"",
+                    b"[]", b"None", b"", b"-0", b"1e-400")
+USD_TOKEN_SWAPS = ((b"double", b"float"), (b"double", b"string"), (b"double", b"token"),
+                   (b"double", b"double[]"), (b"custom ", b""), (b"bezier", b"hermite"),
+                   (b"curve", b"held"), (b"curve", b"bogus"), (b"defaultPrim", b"notDefaultPrim"),
+                   (b"def ", b"over "), (b"def ", b"class "), (b"post ", b"pre "),
+                   (b"pre (", b"pre ("), (b"{", b"{{"), (b"}", b""), (b"string[]", b"int[]"),
+                   (b"dictionary", b"string"),
+                   (b"timeCodesPerSecond = ", b"timeCodesPerSecond = -"),
+                   (b"metadata_json = '{", b"metadata_json = '["),
+                   (b"int version", b"string version"))
+
+
+@st.composite
+def usda_mutation(draw: st.DrawFn, seeds: dict[str, bytes]) -> tuple[str, bytes, str]:
+    """A written ``.usda`` with numbers or type names replaced, or bytes mutated."""
+    what = draw(st.sampled_from(("number", "token", "bytes", "bytes", "number", "token")))
+    name = draw(st.sampled_from(sorted(seeds)))
+    data = seeds[name]
+    if what == "bytes":
+        return draw(byte_mutation(seeds))
+    if what == "number":
+        spans = [m.span() for m in _USD_NUMBER.finditer(data)]
+        for _ in range(draw(st.integers(1, 3))):
+            a, b = spans[draw(st.integers(0, len(spans) - 1))]
+            data = data[:a] + draw(st.sampled_from(USD_REPLACEMENTS)) + data[b:]
+            spans = [m.span() for m in _USD_NUMBER.finditer(data)]
+        return name, data, "number"
+    old, new = draw(st.sampled_from(USD_TOKEN_SWAPS))
+    count = data.count(old)
+    if count:
+        nth = draw(st.integers(0, count - 1))
+        at = -1
+        for _ in range(nth + 1):
+            at = data.index(old, at + 1)
+        data = data[:at] + new + data[at + len(old):]
+    return name, data, f"token {old!r} -> {new!r}"
+
+
+@settings(max_examples=300, **FUZZ_SETTINGS)
+@given(data=st.data())
+def test_usda_mutations_only_raise_load_error(data: st.DataObject, usda_seeds: dict[str, bytes],
+                                              fuzz_dir: Path) -> None:
+    _, blob, _ = data.draw(usda_mutation(usda_seeds))
+    path = fuzz_dir / "mutated.usda"
+    path.write_bytes(blob)
+    load_or_refuse(read_usd, path)

@@ -1,0 +1,203 @@
+"""The ingredient table: spinners, filter, source, add/remove, all through real input events."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.qt.conftest import NO_DISPLAY_REASON, have_display
+
+if not have_display():
+    pytest.skip(NO_DISPLAY_REASON, allow_module_level=True)
+
+from PySide6.QtCore import QPoint, QPointF, Qt, QTimer
+from PySide6.QtGui import QWheelEvent
+from PySide6.QtTest import QTest
+from PySide6.QtWidgets import QApplication, QHBoxLayout, QMenu, QWidget
+
+from recipe_editor.core.recipe_types import Ingredient, Recipe, Target
+from recipe_editor.core.shot import Shot
+from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.model.document import Document
+from recipe_editor.qt.curve_editor import CurveEditor
+from recipe_editor.qt.ingredient_table import IngredientTable
+
+pytestmark = pytest.mark.gui
+
+LEFT = Qt.MouseButton.LeftButton
+NOMOD = Qt.KeyboardModifier.NoModifier
+CTRL = Qt.KeyboardModifier.ControlModifier
+
+
+def _focus(qtbot, window, widget) -> None:
+    window.activateWindow()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window, timeout=3000)
+    QTest.mouseClick(widget.lineEdit(), LEFT, NOMOD, QPoint(5, widget.height() // 2))
+    qtbot.waitUntil(widget.hasFocus, timeout=2000)
+
+
+def test_a_spinner_spin_drives_curves_and_joints_and_is_one_undo_step(window, qtbot):
+    table, editor, doc = window.ingredient_table, window.curve_editor, window.document
+    target = doc.recipe.ingredients[0].targets[2]
+    box = table.spinner(0, 2, "scale")
+    curve0 = editor.curve_data(target.avar)[1]
+    joints0 = window.chain_view.joint_positions()
+    _focus(qtbot, window, box)
+
+    QTest.keyClick(box, Qt.Key.Key_Up)
+    assert doc.recipe.ingredients[0].targets[2].scale == pytest.approx(target.scale + 0.05)
+    assert doc.session is not None  # the spin is still open
+    curve1 = editor.curve_data(target.avar)[1]
+    assert not np.allclose(curve1, curve0)
+    assert not np.allclose(window.chain_view.joint_positions(), joints0)
+    QTest.keyClick(box, Qt.Key.Key_Up)
+    QTest.keyClick(box, Qt.Key.Key_Up)
+    assert doc.recipe.ingredients[0].targets[2].scale == pytest.approx(target.scale + 0.15)
+    QTest.keyClick(box, Qt.Key.Key_Return)
+    assert doc.session is None
+    assert doc.undo_text == f"Set {target.avar} scale"
+
+    # Ctrl+Z while the spinner has focus is the document's undo, not the line edit's.
+    QTest.keyClick(box, Qt.Key.Key_Z, CTRL)
+    assert doc.recipe.ingredients[0].targets[2].scale == target.scale
+    assert not doc.can_undo
+    assert box.value() == pytest.approx(target.scale)
+    assert np.allclose(editor.curve_data(target.avar)[1], curve0)
+    assert np.allclose(window.chain_view.joint_positions(), joints0)
+    QTest.keyClick(box, Qt.Key.Key_Y, CTRL)
+    assert doc.recipe.ingredients[0].targets[2].scale == pytest.approx(target.scale + 0.15)
+
+
+def test_typing_into_a_spinner_is_one_undo_step_and_the_wheel_spins(window, qtbot):
+    table, doc = window.ingredient_table, window.document
+    box = table.spinner(0, 0, "shift")
+    _focus(qtbot, window, box)
+    box.lineEdit().selectAll()
+    QTest.keyClicks(box, "7.25")
+    QTest.keyClick(box, Qt.Key.Key_Return)
+    assert doc.recipe.ingredients[0].targets[0].shift == 7.25
+    doc.undo()
+    assert not doc.can_undo
+
+    offset = table.spinner(0, 1, "offset")
+    center = QPointF(offset.width() / 2, offset.height() / 2)
+    wheel = QWheelEvent(center, offset.mapToGlobal(center), QPoint(0, 0), QPoint(0, 120),
+                        Qt.MouseButton.NoButton, NOMOD, Qt.ScrollPhase.NoScrollPhase, False)
+    QApplication.sendEvent(offset, wheel)
+    assert doc.recipe.ingredients[0].targets[1].offset == pytest.approx(0.5)
+
+
+def test_document_changes_refresh_the_table_without_echo(window):
+    table, doc = window.ingredient_table, window.document
+    doc.set_target(0, 3, shift=12.5)
+    assert table.spinner(0, 3, "shift").value() == 12.5
+    assert doc.undo_text.startswith("Set")
+    doc.undo()
+    assert not doc.can_undo  # the refresh did not push a second step
+    assert table.spinner(0, 3, "shift").value() == doc.recipe.ingredients[0].targets[3].shift
+    doc.set_frame(100.0)
+    avar = doc.recipe.ingredients[0].targets[3].avar
+    expected = doc.sample([avar], [100.0])[0, 0]
+    assert table.value_text(0, 3) == f"{expected:.2f}"
+
+
+@pytest.fixture
+def small(qtbot):
+    """A table and curve editor on a three-avar shot with one ingredient."""
+    knots = (Knot(1.0, 0.0, post_tan_width=2.0), Knot(13.0, 10.0, pre_tan_width=2.0,
+                                                        post_tan_width=2.0), Knot(25.0, 0.0))
+    shot = Shot(fps=24.0, start=1.0, end=25.0, character="",
+                avars={"a.rz": Spline(knots), "b.rz": Spline(knots[::2]),
+                       "c.rz": Spline(knots[1:])})
+    recipe = Recipe("r", (Ingredient("wave", "a.rz", (Target("c.rz", 2.0, 0.0, 1.0),)),))
+    doc = Document(shot, recipe)
+    box = QWidget()
+    qtbot.addWidget(box)
+    table, editor = IngredientTable(doc, box), CurveEditor(doc, box)
+    lay = QHBoxLayout(box)
+    lay.addWidget(table)
+    lay.addWidget(editor)
+    box.resize(1200, 400)
+    box.show()
+    table.ingredientSelected.connect(lambda i: editor.set_ingredient(i if i >= 0 else None))
+    editor.set_ingredient(0)
+    qtbot.waitExposed(box)
+    box.activateWindow()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is box, timeout=3000)
+    yield doc, table, editor
+    box.close()
+
+
+def test_filter_switch_and_cutoff_spin_edit_the_ingredient_filter(small, qtbot):
+    doc, table, editor = small
+    header = table.header_widgets(0)
+    before = editor.curve_data("c.rz")[1]
+    QTest.mouseClick(header.filter_on, LEFT, NOMOD,
+                     QPoint(8, header.filter_on.height() // 2))
+    flt = doc.recipe.ingredients[0].filter
+    assert flt is not None and flt.type == "highpass"
+    assert doc.undo_text == "Set wave filter"
+    assert not np.allclose(editor.curve_data("c.rz")[1], before)
+
+    header.cutoff.setFocus()
+    qtbot.waitUntil(header.cutoff.hasFocus, timeout=2000)
+    QTest.keyClick(header.cutoff, Qt.Key.Key_Up)
+    QTest.keyClick(header.cutoff, Qt.Key.Key_Up)
+    QTest.keyClick(header.cutoff, Qt.Key.Key_Return)
+    assert doc.recipe.ingredients[0].filter.cutoff_period == pytest.approx(flt.cutoff_period + 2)
+    assert doc.undo_text == "Set wave cutoff"
+    doc.undo()
+    doc.undo()
+    assert doc.recipe.ingredients[0].filter is None
+    assert not header.filter_on.isChecked()
+    assert np.allclose(editor.curve_data("c.rz")[1], before)
+
+
+def test_source_combo_changes_the_ingredient_source(small, qtbot):
+    doc, table, _ = small
+    combo = table.header_widgets(0).source
+    combo.setFocus()
+    qtbot.waitUntil(combo.hasFocus, timeout=2000)
+    QTest.keyClick(combo, Qt.Key.Key_Down)  # a.rz -> b.rz
+    assert doc.recipe.ingredients[0].source == "b.rz"
+    qtbot.waitUntil(lambda: table.header_widgets(0).source.currentText() == "b.rz", timeout=2000)
+    doc.undo()
+    qtbot.waitUntil(lambda: table.header_widgets(0).source.currentText() == "a.rz", timeout=2000)
+
+
+def _pick_from_menu(qtbot, text: str) -> None:
+    """Once a popup menu is open, trigger its entry ``text`` with the keyboard."""
+    def pick() -> None:
+        menu = QApplication.activePopupWidget()
+        assert isinstance(menu, QMenu)
+        names = [a.text() for a in menu.actions()]
+        for _ in range(names.index(text) + 1):
+            QTest.keyClick(menu, Qt.Key.Key_Down)
+        QTest.keyClick(menu, Qt.Key.Key_Return)
+
+    QTimer.singleShot(150, pick)
+
+
+def test_add_and_remove_targets_and_ingredients_with_the_buttons(small, qtbot):
+    doc, table, editor = small
+    table.select(0)
+    assert table.candidate_targets(0) == ["b.rz"]
+    _pick_from_menu(qtbot, "b.rz")
+    QTest.mouseClick(table.add_target_button, LEFT)
+    assert [t.avar for t in doc.recipe.ingredients[0].targets] == ["c.rz", "b.rz"]
+    qtbot.waitUntil(lambda: table.tree.topLevelItem(0).childCount() == 2, timeout=2000)
+    assert "b.rz" in editor.shown_avars()
+
+    table.select(0, 0)
+    QTest.mouseClick(table.remove_target_button, LEFT)
+    assert [t.avar for t in doc.recipe.ingredients[0].targets] == ["b.rz"]
+
+    QTest.mouseClick(table.add_ingredient_button, LEFT)
+    assert [i.name for i in doc.recipe.ingredients] == ["wave", "ingredient2"]
+    assert table.selected() == (1, -1)
+    QTest.mouseClick(table.remove_ingredient_button, LEFT)
+    assert [i.name for i in doc.recipe.ingredients] == ["wave"]
+    for _ in range(4):
+        doc.undo()
+    assert [t.avar for t in doc.recipe.ingredients[0].targets] == ["c.rz"]
+    assert not doc.can_undo
