@@ -66,6 +66,15 @@ def random_spline(rng: np.random.Generator, *, wide: float = 0.05) -> Spline:
     )
 
 
+def _ts_row(ts_spline, times: list[float]) -> list[float | None]:
+    """One spline on the grid with the plainest Python loop over ``Ts.Spline.Eval``."""
+    ev = ts_spline.Eval
+    try:
+        return [ev(t) for t in times]
+    except Tf.ErrorException:
+        return [_ts_eval(ts_spline, t) for t in times]
+
+
 def _ts_eval(ts_spline, t: float) -> float:
     try:
         value = ts_spline.Eval(t)
@@ -107,8 +116,9 @@ def run(prefix: str, wide: float) -> bool:
     ref = np.empty(0)
     for _ in range(2):
         start = time.perf_counter()
-        ref = np.array([[_ts_eval(ts, t) for t in grid_list] for ts in ts_splines])
+        rows = [_ts_row(ts, grid_list) for ts in ts_splines]
         ts_s = min(ts_s, time.perf_counter() - start)
+        ref = np.array(rows, dtype=float)
 
     comparable = ~np.isnan(ref)
     diff = np.abs(ours - ref)[comparable]

@@ -58,6 +58,8 @@ _COEFF_EPSILON = 1e-10
 # time function's slope is at least this fraction of the segment length.
 _WELL_CONDITIONED = 1e-2
 _EPS = float(np.finfo(float).eps)
+# Samples evaluated together by evaluate_many.
+_CHUNK = 1 << 15
 
 
 # ----------------------------------------------------------------------------
@@ -456,11 +458,12 @@ def _exact_parameter(rows: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def _fast_parameter(
-    kind: int, rows: np.ndarray, risky: np.ndarray, t: np.ndarray
+    tab: _Tables, kind: int, seg: np.ndarray, rows: np.ndarray, t: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """The parameter on segments of one fast kind, and which samples need Ts's path."""
     d = rows[_X0] - t
     fa, fb = rows[_FA], rows[_FB]
+    risky = tab.risky[seg]
     check = np.flatnonzero(risky) if risky.any() else None
     bad: np.ndarray | bool = False
     with np.errstate(all="ignore"):
@@ -490,7 +493,7 @@ def _fast_parameter(
         return u, None
     # Where the time function is nearly flat the root is ill conditioned:
     # only Ts's own arithmetic reproduces Ts's answer there.
-    uc, rc = u[check], rows[:, check]
+    uc, rc = u[check], np.take(tab.seg, seg[check], axis=1)
     slope = uc * (uc * (3 * rc[_TA]) + 2 * rc[_TB]) + rc[_TC]
     bad = bad | ~(slope >= rc[_SCALE]) | ~(uc >= -1e-9) | ~(uc <= 1 + 1e-9)
     return u, check[bad]
@@ -500,13 +503,15 @@ def _bezier(
     tab: _Tables, kind: int, seg: np.ndarray, t: np.ndarray, derivative: bool
 ) -> np.ndarray:
     """Ts ``_EvalBezier`` on segments of one kind (tables already de-regressed)."""
-    rows = np.take(tab.seg, seg, axis=1)
     if kind == _EXACT:
+        rows = np.take(tab.seg, seg, axis=1)
         u = _exact_parameter(rows, t)
     else:
-        u, redo = _fast_parameter(kind, rows, tab.risky[seg], t)
+        # Only the rows this evaluation reads: they lead the table.
+        rows = np.take(tab.seg[: _TC + 1 if derivative else _VD + 1], seg, axis=1)
+        u, redo = _fast_parameter(tab, kind, seg, rows, t)
         if redo is not None and redo.size:
-            u[redo] = _exact_parameter(rows[:, redo], t[redo])
+            u[redo] = _exact_parameter(np.take(tab.seg, seg[redo], axis=1), t[redo])
     # Ts clamps the parameter into [0, 1] (``_FindBezierParameter``).
     np.clip(u, 0.0, 1.0, out=u)
     va, vb, vc = rows[_VA], rows[_VB], rows[_VC]
@@ -526,13 +531,20 @@ def _segments(tab: _Tables, sid: np.ndarray, t: np.ndarray) -> np.ndarray:
     if len(tab.count) == 1:
         return np.searchsorted(tab.time[1 : tab.count[0] + 1], t, side="left")
     seg = np.empty(t.shape, dtype=np.intp)
-    bounds = np.searchsorted(sid, np.arange(len(tab.count) + 1), side="left")
+    bounds = _group_bounds(len(tab.count), sid)
     for s in np.flatnonzero(bounds[1:] > bounds[:-1]).tolist():
         lo, hi = bounds[s], bounds[s + 1]
         st = tab.start[s]
         knots = tab.time[st + 1 : st + 1 + tab.count[s]]
         seg[lo:hi] = np.searchsorted(knots, t[lo:hi], side="left") + st
     return seg
+
+
+def _group_bounds(n_splines: int, sid: np.ndarray) -> np.ndarray:
+    """Sample index where each spline's group starts (samples are grouped by spline id)."""
+    if n_splines == 1:
+        return np.array([0, sid.size])
+    return np.searchsorted(sid, np.arange(n_splines + 1), side="left")
 
 
 def _resolve_loops(
@@ -543,51 +555,46 @@ def _resolve_loops(
     Returns the time to evaluate at, then a value offset to add, a flag for
     evaluating on the pre side and a flag for negating (each None if unused).
     """
-    if not (tab.pre_loop.any() or tab.post_loop.any()):
+    looping = np.flatnonzero((tab.pre_loop > 0) | (tab.post_loop > 0))
+    if not looping.size:
         return t, None, None, None
-    looping = (tab.pre_loop > 0) | (tab.post_loop > 0)
-    first = tab.first[sid]
-    last = tab.last[sid]
-    active = np.flatnonzero(looping[sid] & ((t < first) | (t >= last)))
-    if not active.size:
-        return t, None, None, None
-    t = t.copy()
-    s = sid[active]
-    tt = t[active]
-    f, lst = first[active], last[active]
-    is_pre = (tab.pre_loop[s] > 0) & (tt < f)
-    is_post = (tab.post_loop[s] > 0) & (tt >= lst) & (tt > f)
-    keep = is_pre | is_post
-    if not keep.all():
-        active, s, tt, f, lst, is_pre = (
-            active[keep], s[keep], tt[keep], f[keep], lst[keep], is_pre[keep]
-        )
-    span = lst - f
-    offset = np.where(is_pre, f - tt, tt - lst)
-    frac = offset / span
-    trunc = np.trunc(frac)
-    # At an exact iteration boundary the short side takes one hop less.
-    num_iters = trunc + ~((trunc == frac) & is_pre)
-    hop = np.where(is_pre, num_iters, -num_iters)
-    tt = tt + hop * span
-    mode = np.where(is_pre, tab.pre_loop[s], tab.post_loop[s])
-    value_offset = pre_side = negate = None
-    repeat = np.flatnonzero(mode == _REPEAT)
-    if not derivative and repeat.size:
-        value_offset = np.zeros_like(t)
-        rs = s[repeat]
-        rise = np.where(is_pre[repeat], tab.repeat_offset_pre[rs], tab.repeat_offset_post[rs])
-        value_offset[active[repeat]] = -hop[repeat] * rise
-    odd = np.flatnonzero((mode == _OSCILLATE) & (np.fmod(hop, 2) != 0))
-    if odd.size:
-        fo = f[odd]
-        tt[odd] = fo + (span[odd] - (tt[odd] - fo))
-        pre_side = np.zeros(t.shape, dtype=bool)
-        pre_side[active[odd]] = True
-        if derivative:
-            negate = pre_side
-    t[active] = tt
-    return t, value_offset, pre_side, negate
+    bounds = _group_bounds(len(tab.count), sid)
+    out_t = t.copy()
+    value_offset = pre_side = None
+    for s in looping.tolist():
+        lo, hi = int(bounds[s]), int(bounds[s + 1])
+        if lo == hi:
+            continue
+        ts = t[lo:hi]
+        first, last = float(tab.first[s]), float(tab.last[s])
+        span = last - first
+        for is_pre, mode in ((True, int(tab.pre_loop[s])), (False, int(tab.post_loop[s]))):
+            if not mode:
+                continue
+            idx = np.flatnonzero(ts < first) if is_pre else np.flatnonzero(ts >= last)
+            if not idx.size:
+                continue
+            tt = ts[idx]
+            frac = (first - tt if is_pre else tt - last) / span
+            trunc = np.trunc(frac)
+            # On an exact iteration boundary the short (pre) side hops one less.
+            hop = trunc + (trunc != frac) if is_pre else -(trunc + 1)
+            tt = tt + hop * span
+            where = idx + lo
+            if mode == _REPEAT and not derivative:
+                if value_offset is None:
+                    value_offset = np.zeros_like(t)
+                rise = tab.repeat_offset_pre[s] if is_pre else tab.repeat_offset_post[s]
+                value_offset[where] = -hop * rise
+            elif mode == _OSCILLATE:
+                odd = np.flatnonzero(np.fmod(hop, 2) != 0)
+                tt[odd] = first + (span - (tt[odd] - first))
+                if pre_side is None:
+                    pre_side = np.zeros(t.shape, dtype=bool)
+                pre_side[where[odd]] = True
+            out_t[where] = tt
+    negate = pre_side if derivative else None
+    return out_t, value_offset, pre_side, negate
 
 
 def _at_knots(
@@ -705,10 +712,16 @@ def _evaluate_many(
     n = len(splines)
     if n == 0:
         return np.empty((0, t.size))
-    tab = _pack(splines)
-    sid = np.repeat(np.arange(n, dtype=np.intp), t.size)
-    res = _evaluate_packed(tab, sid, np.tile(t, n), derivative)
-    return res.reshape(n, t.size)
+    out = np.empty((n, t.size))
+    # Chunks of a few ten thousand samples keep the temporaries in cache.
+    per = max(1, _CHUNK // max(t.size, 1))
+    for lo in range(0, n, per):
+        chunk = splines[lo : lo + per]
+        m = len(chunk)
+        sid = np.repeat(np.arange(m, dtype=np.intp), t.size)
+        res = _evaluate_packed(_pack(chunk), sid, np.tile(t, m), derivative)
+        out[lo : lo + m] = res.reshape(m, t.size)
+    return out
 
 
 def evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[float]) -> np.ndarray:

@@ -37,10 +37,11 @@ FLOOR_COLOR = "#454b56"
 BONE_COLOR = "#c8ccd4"
 BODY_COLOR = "#7f9bb3"
 LABEL_COLOR = "#a0a6b0"
+#: Every rig is authored Z up (docs/rigs-and-examples.md): the floor lies under +Z.
+UP = np.array([0.0, 0.0, 1.0])
 #: Source joints are drawn this much larger than their rig radius, targets at it.
 SOURCE_SCALE = 1.35
 
-_AXES = {"x": 0, "y": 1, "z": 2}
 #: The VTK interactor's press / release events for each Qt mouse button.
 _BUTTON_EVENTS = {
     QtCore.Qt.MouseButton.LeftButton: ("LeftButtonPressEvent", "LeftButtonReleaseEvent"),
@@ -63,7 +64,7 @@ def _vtk_faces(faces: np.ndarray) -> np.ndarray:
     return f.astype(np.int64).ravel()
 
 
-def joint_roles(document: Any, rig: Rig) -> list[str]:
+def joint_role_colors(document: Any, rig: Rig) -> list[str]:
     """Display colour of each rig joint: the source colour for a joint whose avar is an
     ingredient's source, the ingredient's ramp colour for a target's joint, else neutral."""
     colors = [NEUTRAL_COLOR] * len(rig.joints)
@@ -94,7 +95,7 @@ def joint_roles(document: Any, rig: Rig) -> list[str]:
 
 
 class ChainView(QtWidgets.QWidget):
-    """A pyvistaqt 3D view of ``document``'s rig posed at ``document.frame``.
+    """A 3D view (VTK through pyvista, off screen) of ``document``'s rig at ``document.frame``.
 
     ``render_count`` counts finished renders; ``joint_positions()`` is the current pose.
     Call ``shutdown()`` (or close the widget) before the application quits.
@@ -258,7 +259,7 @@ class ChainView(QtWidgets.QWidget):
 
         sphere = pv.Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         self._sphere_template = np.asarray(sphere.points, dtype=float)
-        colors = joint_roles(self._doc, rig)
+        colors = joint_role_colors(self._doc, rig)
         self._sphere_radii = np.array(
             [j.radius * (SOURCE_SCALE if c == chain_colors(1)[0] else 1.0)
              for j, c in zip(rig.joints, colors, strict=True)]
@@ -311,7 +312,7 @@ class ChainView(QtWidgets.QWidget):
         joints = self._meshes.get("joints")
         if joints is None or self._rig is None:
             return
-        colors = joint_roles(self._doc, self._rig)
+        colors = joint_role_colors(self._doc, self._rig)
         per = self._sphere_template.shape[0]
         joints.point_data["color"][:] = np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0)
         self._sphere_radii = np.array(
@@ -321,28 +322,14 @@ class ChainView(QtWidgets.QWidget):
         joints.point_data["color"].Modified()
         self._pose_stale = True
 
-    def _up_axis(self, rest: np.ndarray) -> np.ndarray:
-        """World up: the body's section-height axis at the root section, snapped to a world axis."""
-        rig = self._rig
-        up = np.array([0.0, 0.0, 1.0])
-        if rig is not None and rig.body is not None:
-            height_axis = (_AXES[rig.body.axis] + 2) % 3
-            j = rig.index(rig.body.sections[0].joint)
-            v = rest[j, :3, height_axis]
-            k = int(np.argmax(np.abs(v)))
-            up = np.zeros(3)
-            up[k] = math.copysign(1.0, v[k])
-        return up
-
     def _add_floor_and_frame_camera(self) -> None:
         """A grid under the chain's whole motion, and a three-quarter camera on it.
 
         A character that stays in place is framed over its whole motion; one that
         travels more than its own size is framed on its body and followed (see ``follow``).
         """
-        rig = self._rig
-        assert rig is not None
-        up = self._up_axis(forward_kinematics(rig, {})[0])
+        assert self._rig is not None
+        up = UP.copy()
         motion = self._world_over(self._doc.shot.frames())[:, :, :3, 3]
         pose = np.vstack([self._positions] + (
             [np.asarray(self._meshes["body"].points)] if "body" in self._meshes else []))
@@ -365,7 +352,9 @@ class ChainView(QtWidgets.QWidget):
         a, b = (i for i in range(3) if i != k)
         margin = 0.6 * size
         step = _grid_step(size / 5)
-        floor_level = (lo[k] if up[k] > 0 else hi[k]) - 0.25 * size * np.sign(up[k])
+        # The ground (z = 0) when the character stands above it (hips, a torso), else just
+        # under the lowest point the character reaches (a fish swimming around z = 0).
+        floor_level = min(0.0, lo[k] - 0.1 * size)
         ticks_a = np.arange(math.floor((lo[a] - margin) / step),
                             math.ceil((hi[a] + margin) / step) + 1) * step
         ticks_b = np.arange(math.floor((lo[b] - margin) / step),

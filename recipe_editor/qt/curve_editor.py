@@ -180,6 +180,7 @@ class CurveEditor(QWidget):
         self.legend.setToolTip("Curves shown in the editor: untick to hide one")
         self.legend.setUniformItemSizes(True)
         self.legend.itemChanged.connect(self._on_legend_item)
+        self.legend.installEventFilter(self)
 
         left = QWidget(self)
         lay = QVBoxLayout(left)
@@ -631,6 +632,12 @@ class CurveEditor(QWidget):
 
     def eventFilter(self, obj: QObject, event: QEvent) -> bool:
         et = event.type()
+        if obj is self.legend and et == QEvent.Type.ShortcutOverride:
+            assert isinstance(event, QKeyEvent)
+            # Space ticks the current curve here rather than starting playback.
+            if event.key() == Qt.Key.Key_Space and not event.modifiers():
+                event.accept()
+            return False
         if obj is not self.plot.viewport():
             return False
         if et == QEvent.Type.ContextMenu and self._swallow_context_menu:

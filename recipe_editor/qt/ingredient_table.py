@@ -20,6 +20,7 @@ from PySide6.QtCore import QEvent, QPoint, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
+    QApplication,
     QCheckBox,
     QComboBox,
     QDoubleSpinBox,
@@ -174,6 +175,7 @@ class IngredientTable(QWidget):
         self.tree.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
         self.tree.customContextMenuRequested.connect(self._context_menu)
         self.tree.currentItemChanged.connect(self._on_current_item)
+        self.tree.installEventFilter(self)
         header = self.tree.header()
         header.setStretchLastSection(False)
         header.setSectionResizeMode(COL_AVAR, QHeaderView.ResizeMode.Stretch)
@@ -327,9 +329,13 @@ class IngredientTable(QWidget):
         keep = self.selected()
         self._busy += 1
         try:
+            focus = QApplication.focusWidget()
+            if focus is not None and self.tree.isAncestorOf(focus):
+                # The focused row widget is about to go: hand focus to the tree first.
+                self.tree.setFocus(Qt.FocusReason.OtherFocusReason)
             self.tree.clear()
             self._headers, self._rows, self._spinners, self._top = [], [], [], []
-            avars = list(doc.shot.avars)
+            avars = list(doc.avar_names())
             for i, ing in enumerate(doc.recipe.ingredients):
                 top = QTreeWidgetItem(self.tree)
                 top.setData(0, _ROLE, (i, -1))
@@ -390,6 +396,13 @@ class IngredientTable(QWidget):
         box.setProperty("target_index", j)
 
     def eventFilter(self, obj: Any, event: QEvent) -> bool:
+        if event.type() == QEvent.Type.ShortcutOverride:
+            assert isinstance(event, QKeyEvent)
+            # Space toggles a checkbox or types a space here; it must not reach the window's
+            # play/pause shortcut.
+            if event.key() == Qt.Key.Key_Space and not event.modifiers():
+                event.accept()
+            return False
         # Clicking into a row's widget makes that row current, as clicking its text would.
         if event.type() == QEvent.Type.FocusIn:
             i = obj.property("ingredient_index")

@@ -338,7 +338,10 @@ class MainWindow(QMainWindow):
             session.finish()
 
     def undo(self) -> None:
-        """Undo the last step (an open spin session is committed first, then undone)."""
+        """Undo the last step (an open spin session is committed first, then undone);
+        during a knot drag it only cancels the drag."""
+        if self.curve_editor.cancel_drag():
+            return
         self.commit_pending()
         self.document.undo()
         self._update_undo_actions()

@@ -265,6 +265,15 @@ def test_evaluate_many_matches_one_at_a_time():
         np.testing.assert_array_equal(drow, evaluate_derivative(s, t))
 
 
+def test_evaluate_many_in_chunks_matches_one_at_a_time():
+    # More samples than one chunk, so the splines are evaluated in several packs.
+    splines = list(MUSEUM.values()) * 3
+    t = np.linspace(-70.0, 90.0, 1500)
+    many = evaluate_many(splines, t)
+    for row, s in zip(many, splines, strict=True):
+        np.testing.assert_array_equal(row, evaluate(s, t))
+
+
 def test_evaluate_many_of_nothing():
     assert evaluate_many([], np.arange(4.0)).shape == (0, 4)
 

@@ -144,12 +144,32 @@ def linear_spline(t: np.ndarray, v: np.ndarray) -> Spline:
 def test_closed_form_refinement_matches_search_on_exact_evaluation() -> None:
     """A baked source (closed-form sub-frame refinement) and the same samples as a linear
     spline (golden-section search over exact spline evaluation) give the same answer."""
-    shot = chain_shot(7)
-    src = shot.avars["root.rz"]
-    as_spline = shot.with_avar("root.rz", linear_spline(src.times, src.values))
-    a = extract_ingredient(shot, "root.rz", NAMES)
-    b = extract_ingredient(as_spline, "root.rz", NAMES)
-    for ra, rb in zip(a.rows, b.rows, strict=True):
+    rng = np.random.default_rng(5)
+    t = np.arange(1.0, 241.0)
+    early = {"root.rz": BakedAvar(t, noisy(swim(t), rng))}
+    for name, shift in zip(NAMES, [-0.3, -2.7, -7.9, -11.2, 0.0, -20.4], strict=True):
+        early[name] = BakedAvar(t, noisy(1.3 * swim(t - shift) + 1.0, rng))
+    for shot in (chain_shot(7), Shot(fps=24, start=1, end=240, avars=early)):
+        src = shot.avars["root.rz"]
+        as_spline = shot.with_avar("root.rz", linear_spline(src.times, src.values))
+        a = extract_ingredient(shot, "root.rz", NAMES)
+        b = extract_ingredient(as_spline, "root.rz", NAMES)
+        assert_same_rows(a.rows, b.rows)
+    # And circularly: the loop's samples as a looping linear spline closed at the seam.
+    period = 192.0
+    loop = chain_shot(12, motion=lambda u: loop_swim(u, period), times=np.arange(0.0, period),
+                      loop=True)
+    src = loop.avars["root.rz"]
+    closed = linear_spline(np.append(src.times, period), np.append(src.values, src.values[0]))
+    repeat = Extrapolation(ExtrapMode.LOOP_REPEAT)
+    as_spline = loop.with_avar("root.rz", closed.with_(pre_extrap=repeat, post_extrap=repeat))
+    assert_same_rows(extract_ingredient(loop, "root.rz", NAMES).rows,
+                     extract_ingredient(as_spline, "root.rz", NAMES).rows)
+
+
+def assert_same_rows(rows_a: Sequence[ExtractionRow], rows_b: Sequence[ExtractionRow]) -> None:
+    """The two extractions agree to the refinement's tolerance."""
+    for ra, rb in zip(rows_a, rows_b, strict=True):
         assert ra.shift == pytest.approx(rb.shift, abs=2e-3)
         assert ra.scale == pytest.approx(rb.scale, rel=1e-4)
         assert ra.offset == pytest.approx(rb.offset, abs=1e-3)
@@ -374,3 +394,16 @@ def test_the_bundled_fish_recipe_is_recovered_from_the_shot_it_animates() -> Non
             assert row.shift == pytest.approx(tgt.shift, abs=0.1), row
             assert row.scale == pytest.approx(tgt.scale, rel=0.02), row
             assert row.offset == pytest.approx(tgt.offset, abs=0.01 * span), row
+
+
+def test_highpass_in_a_loop_is_periodic() -> None:
+    """A looping clip whose source also sways once per cycle (slower than the cutoff)."""
+    period = 192.0
+    t = np.arange(0.0, period)
+
+    def sway(u: np.ndarray) -> np.ndarray:
+        return 25.0 * np.sin(2 * np.pi * u / period)
+
+    shot = chain_shot(11, motion=lambda u: loop_swim(u, period), times=t, loop=True, turn=sway)
+    ex = extract_ingredient(shot, "root.rz", NAMES, highpass=64.0)
+    assert_chain(ex.rows, shot)

@@ -12,25 +12,23 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pxr import Tf, Ts
 
-pxr = pytest.importorskip("pxr")
-from pxr import Tf, Ts  # noqa: E402
-
-from recipe_editor.core.evaluate import (  # noqa: E402
+from recipe_editor.core.evaluate import (
     auto_tangents,
     evaluate,
     evaluate_derivative,
     evaluate_many,
 )
-from recipe_editor.core.spline import (  # noqa: E402
+from recipe_editor.core.spline import (
     ExtrapMode,
     Extrapolation,
     Interp,
     Knot,
     Spline,
 )
-from recipe_editor.io.ts_convert import to_ts  # noqa: E402
-from tests.museum import MUSEUM  # noqa: E402
+from recipe_editor.io.ts_convert import to_ts
+from tests.museum import MUSEUM
 
 TOLERANCE = 1e-9
 

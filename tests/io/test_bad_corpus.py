@@ -80,11 +80,11 @@ def test_usd_corpus_files_are_refused_through_load_shot() -> None:
             assert any(matches(p, e) for p in info.value.problems), name
 
 
-_RANGE = re.compile(r"is out of range: must be (in [\[(]-?[\d.e+]+, -?[\d.e+]+[\])]|[<>]=? -?\d)")
+_RANGE = re.compile(r"must be (in [\[(]-?[\d.e+]+, -?[\d.e+]+[\])]|[<>]=? -?\d)")
+_RANGE_CASES = re.compile(r"out_of_range|cutoff|fps|huge|above_one|zero_order|negative|nan_end")
 
 
-@pytest.mark.parametrize("name", sorted(n for n in EXPECTED if "range" in n or "cutoff" in n
-                                        or "fps" in n or "huge" in n or "above" in n))
+@pytest.mark.parametrize("name", sorted(n for n in EXPECTED if _RANGE_CASES.search(n)))
 def test_numbers_out_of_range_name_the_range(name: str) -> None:
     assert any(_RANGE.search(p.message) for p in problems_of(name)), problems_of(name)
 
@@ -186,30 +186,33 @@ def _package_sources() -> list[Path]:
     return sorted(Path(recipe_editor.__file__).parent.rglob("*.py"))
 
 
-def test_package_never_evaluates_or_unpickles() -> None:
+def forbidden(text: str, where: str) -> list[str]:
+    """Every eval/exec/compile call, pickle mention and unsafe-loader import in ``text``."""
     found: list[str] = []
-    for path in _package_sources():
-        text = path.read_text("utf-8")
-        if re.search(r"\bpickle\b|allow_pickle\s*=\s*True", text):
-            found.append(f"{path}: mentions pickle")
-        for node in ast.walk(ast.parse(text, filename=str(path))):
-            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
-                    and node.func.id in _FORBIDDEN_CALLS:
-                found.append(f"{path}:{node.lineno}: calls {node.func.id}()")
-            elif isinstance(node, ast.Import):
-                found += [f"{path}:{node.lineno}: imports {a.name}" for a in node.names
-                          if a.name.split(".")[0] in _FORBIDDEN_MODULES]
-            elif isinstance(node, ast.ImportFrom) and node.module \
-                    and node.module.split(".")[0] in _FORBIDDEN_MODULES:
-                found.append(f"{path}:{node.lineno}: imports from {node.module}")
-    assert len(_package_sources()) > 20
+    if re.search(r"\bpickle\b|allow_pickle\s*=\s*True", text):
+        found.append(f"{where}: mentions pickle")
+    for node in ast.walk(ast.parse(text, filename=where)):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+                and node.func.id in _FORBIDDEN_CALLS:
+            found.append(f"{where}:{node.lineno}: calls {node.func.id}()")
+        elif isinstance(node, ast.Import):
+            found += [f"{where}:{node.lineno}: imports {a.name}" for a in node.names
+                      if a.name.split(".")[0] in _FORBIDDEN_MODULES]
+        elif isinstance(node, ast.ImportFrom) and node.module \
+                and node.module.split(".")[0] in _FORBIDDEN_MODULES:
+            found.append(f"{where}:{node.lineno}: imports from {node.module}")
+    return found
+
+
+def test_package_never_evaluates_or_unpickles() -> None:
+    sources = _package_sources()
+    assert len(sources) > 20
+    found = [f for path in sources for f in forbidden(path.read_text("utf-8"), str(path))]
     assert found == []
 
 
-def test_the_forbidden_call_scan_finds_what_it_looks_for() -> None:
-    """The scan above would see an eval, an exec and a pickle import if one were there."""
-    tree = ast.parse("import pickle\nfrom marshal import loads\nx = eval('1')\nexec('y = 2')\n")
-    calls = [n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call)
-             and isinstance(n.func, ast.Name) and n.func.id in _FORBIDDEN_CALLS]
-    imports = [n for n in ast.walk(tree) if isinstance(n, ast.Import | ast.ImportFrom)]
-    assert calls == ["eval", "exec"] and len(imports) == 2
+def test_the_scan_sees_what_it_looks_for() -> None:
+    text = ("import pickle\nfrom marshal import loads\nx = eval('1')\nexec('y = 2')\n"
+            "spline.eval(t)\napp.exec()\n")
+    found = forbidden(text, "m.py")
+    assert len(found) == 5, found  # the two method calls are not eval/exec builtins

@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import pytest
+from pxr import Ts
 
-pytest.importorskip("pxr")
-from pxr import Ts  # noqa: E402
-
-from recipe_editor.core.spline import (  # noqa: E402
+from recipe_editor.core.spline import (
     ExtrapMode,
     Extrapolation,
     Interp,
     Knot,
     Spline,
 )
-from recipe_editor.io.ts_convert import from_ts, to_ts  # noqa: E402
-from tests.museum import MUSEUM, museum  # noqa: E402
+from recipe_editor.io.ts_convert import from_ts, to_ts
+from tests.museum import MUSEUM, museum
 
 
 @pytest.mark.parametrize("name", sorted(MUSEUM))
@@ -47,7 +45,7 @@ def test_to_ts_keeps_regressive_tangents_as_authored() -> None:
     default = Ts.Spline()
     for k in ts.GetKnots().values():
         default.SetKnot(k)
-    assert list(default.GetKnots().values())[0].GetPostTanWidth() < 10.0
+    assert next(iter(default.GetKnots().values())).GetPostTanWidth() < 10.0
 
 
 def test_extrapolation_modes_and_slopes_round_trip() -> None:
@@ -91,7 +89,7 @@ def test_from_ts_refuses_hermite_splines() -> None:
 
 def test_from_ts_refuses_value_blocks() -> None:
     ts = to_ts(museum("linear_ramp"))
-    knot = list(ts.GetKnots().values())[0]
+    knot = next(iter(ts.GetKnots().values()))
     knot.SetNextInterpolation(Ts.InterpValueBlock)
     ts.SetKnot(knot)
     with pytest.raises(ValueError, match="interpolation"):

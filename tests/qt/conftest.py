@@ -13,7 +13,6 @@ from typing import Any
 import pytest
 
 
-
 def have_display() -> bool:
     """A display to open windows on (pytest-xvfb sets DISPLAY once pytest is configured,
     after this conftest is imported: so ask at test-module import, not here)."""

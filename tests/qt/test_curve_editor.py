@@ -27,7 +27,8 @@ def _middle_knot(editor, avar: str = SOURCE) -> int:
     """A knot well inside the visible range."""
     (x0, x1), _ = editor.view_box.viewRange()
     knots = editor.document.curve(avar).knots
-    inside = [i for i, k in enumerate(knots) if x0 + 0.3 * (x1 - x0) < k.time < x1 - 0.3 * (x1 - x0)]
+    lo, hi = x0 + 0.3 * (x1 - x0), x1 - 0.3 * (x1 - x0)
+    inside = [i for i, k in enumerate(knots) if lo < k.time < hi]
     return inside[len(inside) // 2]
 
 

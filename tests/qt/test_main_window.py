@@ -142,3 +142,38 @@ def test_extraction_dialog_recovers_the_recipe_and_use_is_undoable(window, qtbot
                     timeout=2000)
     doc.undo()
     assert [i.name for i in doc.recipe.ingredients] == names_before
+
+
+def test_unsaved_work_is_kept_for_recovery_and_offered_after_a_crash(make_window, qtbot,
+                                                                     monkeypatch):
+    import os
+
+    from recipe_editor.model.recovery import RecoveryStore
+    from recipe_editor.qt import main_window
+
+    monkeypatch.setattr(main_window, "RECOVERY_DELAY_MS", 50)
+    dead_pid = 2**22 - 7
+    with pytest.raises(ProcessLookupError):
+        os.kill(dead_pid, 0)
+    first = make_window()
+    crashed = RecoveryStore(pid=dead_pid)
+    recipe = first.document.recipe
+    changed = recipe.with_(ingredients=(recipe.ingredients[0].with_(name="crashed_tail"),
+                                        *recipe.ingredients[1:]))
+    crashed.write(first.document.shot, changed, first.document.shot_path, None)
+
+    store = RecoveryStore()
+    window = make_window(recovery=store)
+    seen: list[str] = []
+    answer_modal(QMessageBox.StandardButton.Yes, seen)
+    assert window.offer_recovery()
+    assert seen and "Restore" in seen[0]
+    assert window.document.recipe.ingredients[0].name == "crashed_tail"
+    assert window.isWindowModified()
+    assert not crashed.path.exists()
+
+    # This editor's own copy appears shortly after an edit and goes on a clean close.
+    window.document.set_target(0, 0, scale=2.5)
+    qtbot.waitUntil(store.path.exists, timeout=5000)
+    window.close_without_saving()
+    assert not store.path.exists()
