@@ -15,6 +15,7 @@ import sys
 import numpy as np
 
 from recipe_editor.cli._common import fail_with_problems, split_names
+from recipe_editor.core.spline import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.shots import load_shot
 
@@ -70,6 +71,11 @@ def run(args: argparse.Namespace) -> int:
         known = ", ".join(list(shot.avars)[:12]) + (", ..." if len(shot.avars) > 12 else "")
         return fail_with_problems([Problem(args.shot, "", f"no avar {n!r} in this shot "
                                            f"(it has: {known or 'none'})") for n in missing])
+    # An empty spline has no value (it evaluates to NaN): say so rather than print "nan".
+    empty = [n for n in names if isinstance(shot.avars[n], Spline) and not shot.avars[n].knots]
+    if empty:
+        return fail_with_problems([Problem(args.shot, "", f"avar {n!r} has no knots, so it has "
+                                           "no value to sample") for n in empty])
     values = shot.sample(names, times)
     if args.format == "json":
         doc = {"frames": times.tolist(),

@@ -40,10 +40,11 @@ __all__ = [
 # How a Bezier segment's parameter is found (see _classify); a segment's code
 # is its kind, or one of the non-Bezier codes.
 _EXACT, _LINTIME, _QUAD, _ONE_ROOT, _THREE_ROOTS = 0, 1, 2, 3, 4
-_CODE_HELD, _CODE_LINEAR = 5, 6
-# Samples are sorted into cases: a segment code, or one of these.
-_CODE_BEFORE, _CODE_AFTER, _CASE_AT_KNOT = 7, 8, 9
-_N_CASES = 10
+_CODE_HELD, _CODE_LINEAR, _CODE_BEFORE, _CODE_AFTER = 5, 6, 7, 8
+# Samples are sorted into cases: a Bezier kind, a straight line (held, linear
+# or extrapolated: base + slope * (t - t_base)), or exactly at a knot.
+_CASE_LINE, _CASE_AT_KNOT = 5, 6
+_N_CASES = 7
 
 _LOOP_CODE = {ExtrapMode.LOOP_REPEAT: 1, ExtrapMode.LOOP_RESET: 2, ExtrapMode.LOOP_OSCILLATE: 3}
 _REPEAT, _RESET, _OSCILLATE = 1, 2, 3
@@ -175,8 +176,10 @@ def _classify(
     return _EXACT, (0.0, 0.0, 0.0, 0.0), True
 
 
-_KNOT_KEYS = ("time", "value", "pre_value", "pre_slope", "post_slope", "lin_slope", "code",
-              "risky")
+_KNOT_KEYS = (
+    "time", "value", "pre_value", "pre_slope", "post_slope", "lin_slope", "code", "risky",
+    "case", "line_base", "line_t", "line_slope",
+)
 # Rows of the per-segment table, gathered together (one gather beats many).
 _X0, _FA, _FB, _FC, _FD, _VA, _VB, _VC, _VD, _TA, _TB, _TC, _SCALE, _X1, _X2, _X3 = range(16)
 _N_ROWS = 16
@@ -200,16 +203,24 @@ def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
     nan = math.nan
     cols["time"][0] = cols["value"][0] = cols["pre_value"][0] = nan
     cols["code"][0] = _CODE_BEFORE
-    if n:
-        cols["lin_slope"][0] = _extrap_slope(spline, True)
-        cols["lin_slope"][n] = _extrap_slope(spline, False)
-        cols["code"][n] = _CODE_AFTER
+    cols["case"] = [float(_CASE_LINE)] * (n + 1)
     for i, k in enumerate(knots, start=1):
         cols["time"][i] = k.time
         cols["value"][i] = k.value
         cols["pre_value"][i] = k.left_value
         cols["pre_slope"][i] = k.pre_tan_slope
         cols["post_slope"][i] = k.post_tan_slope
+        cols["line_base"][i] = k.value
+        cols["line_t"][i] = k.time
+    if n:
+        # Ts extrapolates before the first knot as pre_value - slope * (t0 - t),
+        # which rounds exactly like pre_value + slope * (t - t0).
+        slope = _extrap_slope(spline, True)
+        cols["lin_slope"][0] = cols["line_slope"][0] = slope
+        cols["line_base"][0] = knots[0].left_value
+        cols["line_t"][0] = knots[0].time
+        cols["lin_slope"][n] = cols["line_slope"][n] = _extrap_slope(spline, False)
+        cols["code"][n] = _CODE_AFTER
     for i in range(1, n):
         b, e = knots[i - 1], knots[i]
         cols["lin_slope"][i] = _segment_slope(b, e)
@@ -218,6 +229,7 @@ def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
             continue
         if b.next_interp == Interp.LINEAR:
             cols["code"][i] = _CODE_LINEAR
+            cols["line_slope"][i] = cols["lin_slope"][i]
             continue
         interval = e.time - b.time
         w1, w2 = b.post_tan_width / interval, e.pre_tan_width / interval
@@ -232,7 +244,7 @@ def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
         p2 = e.left_value + (-pre_w * e.pre_tan_slope)
         p3 = e.left_value
         kind, (fa, fb, fc, fd), risky = _classify(x0, x1, x2, x3)
-        cols["code"][i] = kind
+        cols["code"][i] = cols["case"][i] = kind
         cols["risky"][i] = float(risky)
         seg[:, i] = (
             x0, fa, fb, fc, fd,
@@ -249,6 +261,7 @@ def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
         )
     tables = {key: np.array(vals, dtype=float) for key, vals in cols.items()}
     tables["code"] = tables["code"].astype(np.intp)
+    tables["case"] = tables["case"].astype(np.int8)
     tables["risky"] = tables["risky"].astype(bool)
     tables["seg"] = seg
     if n:
@@ -294,6 +307,10 @@ class _Tables:
     lin_slope: np.ndarray
     code: np.ndarray
     risky: np.ndarray
+    case: np.ndarray
+    line_base: np.ndarray
+    line_t: np.ndarray
+    line_slope: np.ndarray
     seg: np.ndarray
     count: np.ndarray
     first: np.ndarray
@@ -310,6 +327,8 @@ _TRAILING_PAD = {
     "pre_value": np.array([math.nan]), "pre_slope": np.zeros(1), "post_slope": np.zeros(1),
     "lin_slope": np.zeros(1), "code": np.array([_CODE_AFTER], dtype=np.intp),
     "risky": np.zeros(1, dtype=bool), "seg": np.zeros((_N_ROWS, 1)),
+    "case": np.array([_CASE_LINE], dtype=np.int8), "line_base": np.array([math.nan]),
+    "line_t": np.array([math.nan]), "line_slope": np.zeros(1),
 }
 
 
@@ -500,18 +519,30 @@ def _fast_parameter(
 
 
 def _bezier(
-    tab: _Tables, kind: int, seg: np.ndarray, t: np.ndarray, derivative: bool
+    tab: _Tables, seg: np.ndarray, t: np.ndarray, kinds: list[tuple[int, int, int]],
+    derivative: bool,
 ) -> np.ndarray:
-    """Ts ``_EvalBezier`` on segments of one kind (tables already de-regressed)."""
-    if kind == _EXACT:
-        rows = np.take(tab.seg, seg, axis=1)
-        u = _exact_parameter(rows, t)
-    else:
-        # Only the rows this evaluation reads: they lead the table.
-        rows = np.take(tab.seg[: _TC + 1 if derivative else _VD + 1], seg, axis=1)
-        u, redo = _fast_parameter(tab, kind, seg, rows, t)
+    """Ts ``_EvalBezier`` on Bezier samples sorted by kind (tables already de-regressed).
+
+    ``kinds`` lists (kind, first, stop) ranges of the samples.  Samples of the
+    exact kind, and fast ones that turn out ill conditioned, are solved
+    together with Ts's own arithmetic.
+    """
+    # Only the rows this evaluation reads: they lead the table.
+    rows = np.take(tab.seg[: _TC + 1 if derivative else _VD + 1], seg, axis=1)
+    u = np.empty_like(t)
+    exact: list[np.ndarray] = []
+    for kind, lo, hi in kinds:
+        if kind == _EXACT:
+            exact.append(np.arange(lo, hi))
+            continue
+        part, redo = _fast_parameter(tab, kind, seg[lo:hi], rows[:, lo:hi], t[lo:hi])
+        u[lo:hi] = part
         if redo is not None and redo.size:
-            u[redo] = _exact_parameter(np.take(tab.seg, seg[redo], axis=1), t[redo])
+            exact.append(redo + lo)
+    if exact:
+        e = np.concatenate(exact) if len(exact) > 1 else exact[0]
+        u[e] = _exact_parameter(np.take(tab.seg, seg[e], axis=1), t[e])
     # Ts clamps the parameter into [0, 1] (``_FindBezierParameter``).
     np.clip(u, 0.0, 1.0, out=u)
     va, vb, vc = rows[_VA], rows[_VB], rows[_VC]
@@ -627,33 +658,38 @@ def _eval_main(
 ) -> np.ndarray:
     """Ts ``_EvalMain`` on resolved times; every spline here has knots."""
     seg = _segments(tab, sid, t)
-    case = tab.code[seg]
+    case = tab.case[seg]
     # The knot after the segment (a NaN pad after the last knot) equals t only at a knot.
     at_knot = tab.time[seg + 1] == t
     if at_knot.any():
         case[at_knot] = _CASE_AT_KNOT
-    present = np.flatnonzero(np.bincount(case, minlength=_N_CASES)).tolist()
+    counts = np.bincount(case, minlength=_N_CASES)
+    ends = np.cumsum(counts).tolist()
+    starts = [e - c for e, c in zip(ends, counts.tolist(), strict=True)]
+    # One stable radix sort of the int8 cases puts each case's samples
+    # together, Bezier kinds (the lowest cases) first.
+    order = np.argsort(case, kind="stable") if np.count_nonzero(counts) > 1 else None
     out = np.empty_like(t)
-    for c in present:
-        if len(present) == 1:
-            i, s, ti = slice(None), seg, t
-        else:
-            i = np.flatnonzero(case == c)
-            s, ti = seg[i], t[i]
-        if c == _CASE_AT_KNOT:
-            pre = None if pre_side is None else pre_side[i]
-            out[i] = _at_knots(tab, s, pre, derivative)
-        elif c == _CODE_HELD:
-            out[i] = 0.0 if derivative else tab.value[s]
-        elif c in (_CODE_LINEAR, _CODE_AFTER):
-            slope = tab.lin_slope[s]
-            out[i] = slope if derivative else tab.value[s] + slope * (ti - tab.time[s])
-        elif c == _CODE_BEFORE:
-            slope = tab.lin_slope[s]
-            k = s + 1
-            out[i] = slope if derivative else tab.pre_value[k] - slope * (tab.time[k] - ti)
-        else:
-            out[i] = _bezier(tab, c, s, ti, derivative)
+
+    def block(lo: int, hi: int) -> tuple[np.ndarray | slice, np.ndarray, np.ndarray]:
+        if order is None:
+            return slice(None), seg, t
+        i = order[lo:hi]
+        return i, seg[i], t[i]
+
+    n_bezier = ends[_THREE_ROOTS]
+    if n_bezier:
+        i, s, ti = block(0, n_bezier)
+        kinds = [(k, starts[k], ends[k]) for k in range(_THREE_ROOTS + 1) if counts[k]]
+        out[i] = _bezier(tab, s, ti, kinds, derivative)
+    if counts[_CASE_LINE]:
+        i, s, ti = block(starts[_CASE_LINE], ends[_CASE_LINE])
+        slope = tab.line_slope[s]
+        out[i] = slope if derivative else tab.line_base[s] + slope * (ti - tab.line_t[s])
+    if counts[_CASE_AT_KNOT]:
+        i, s, _ = block(starts[_CASE_AT_KNOT], ends[_CASE_AT_KNOT])
+        pre = None if pre_side is None else pre_side[i]
+        out[i] = _at_knots(tab, s, pre, derivative)
     return out
 
 

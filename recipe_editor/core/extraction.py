@@ -590,6 +590,11 @@ def _check_names(shot: Shot, source: str, targets: Sequence[str]) -> None:
         if t in seen:
             raise ExtractionError(f"target {t!r} is listed twice")
         seen.add(t)
+    # An empty spline has no value anywhere (it evaluates to NaN, like Ts's "no value").
+    empty = [a for a in (source, *targets)
+             if isinstance(known[a], Spline) and not known[a].knots]
+    if empty:
+        raise ExtractionError(f"avar {empty[0]!r} has no knots: there is no motion to extract")
 
 
 def extract_ingredient(

@@ -77,6 +77,8 @@ def fft_filter(
         raise ValueError("fft_filter filters one signal (a 1-D array)")
     if not dt > 0:
         raise ValueError(f"dt must be > 0 (got {dt!r})")
+    if not (np.isfinite(cutoff_period) and cutoff_period > 0):
+        raise ValueError(f"cutoff_period must be a finite number > 0 (got {cutoff_period!r})")
     n = x.size
     if n == 0:
         return x.copy()

@@ -16,17 +16,21 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.linalg import solveh_banded
 
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.spline import INTERP_CODES, Interp, Knot, KnotColumns, Spline
 
 #: Default tolerance, as a fraction of the samples' range (max - min).
 DEFAULT_TOLERANCE_FRACTION = 0.005
 
 
 def default_tolerance(values: np.ndarray) -> float:
-    """The tolerance :func:`fit_spline` uses unless told: 0.5% of the values' range."""
+    """The tolerance :func:`fit_spline` uses unless told: 0.5% of the values' range, never
+    below a billionth of their magnitude."""
     v = np.asarray(values, dtype=float)
     span = float(np.ptp(v)) if v.size else 0.0
-    return DEFAULT_TOLERANCE_FRACTION * span if span > 0 else 1e-12
+    size = float(np.abs(v).max()) if v.size else 0.0
+    # A (nearly) flat signal's range is rounding noise: chasing it would spend the whole knot
+    # budget on a constant.
+    return max(DEFAULT_TOLERANCE_FRACTION * span, 1e-9 * max(size, 1.0))
 
 
 def fit_spline(
@@ -144,9 +148,11 @@ def _spline(kt: np.ndarray, vals: np.ndarray, slopes: np.ndarray) -> Spline:
     widths = np.diff(kt) / 3.0
     pre = np.concatenate([[widths[0]], widths])
     post = np.concatenate([widths, [widths[-1]]])
-    knots = tuple(
-        Knot(t, v, None, Interp.CURVE, pw, s, qw, s)
-        for t, v, s, pw, qw in zip(kt.tolist(), vals.tolist(), slopes.tolist(), pre.tolist(),
-                                   post.tolist(), strict=True)
-    )
-    return Spline(knots)
+    n = kt.size
+    curve = np.full(n, INTERP_CODES.index(Interp.CURVE), dtype=np.int8)
+    vals = np.array(vals, dtype=float)
+    slopes = np.array(slopes, dtype=float)
+    # Columns, not Knot objects: the engine transforms this spline once per target.
+    return Spline.from_columns(KnotColumns._adopt(
+        np.array(kt, dtype=float), vals, vals.copy(), np.zeros(n, dtype=bool), curve, pre,
+        slopes, post, slopes.copy()))

@@ -22,7 +22,14 @@ import numpy as np
 
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.spline import (
+    ExtrapMode,
+    Extrapolation,
+    Interp,
+    Knot,
+    KnotColumns,
+    Spline,
+)
 
 #: Samples per frame used when a source is filtered.
 SAMPLES_PER_FRAME = 4
@@ -176,33 +183,6 @@ def _transform_extrap(extrap: Extrapolation, scale: float) -> Extrapolation:
     return extrap
 
 
-# Knots are built through their slot descriptors: a target is a transform of every source knot
-# and this runs for every target on every edit, at about half the cost of ``Knot(...)``.
-_KNOT_SLOTS = ("time", "value", "pre_value", "next_interp", "pre_tan_width", "pre_tan_slope",
-               "post_tan_width", "post_tan_slope")
-_SET = tuple(getattr(Knot, name).__set__ for name in _KNOT_SLOTS)
-
-
-def _columns(spline: Spline) -> tuple[np.ndarray, ...]:
-    """The knots' fields as columns, computed once per spline (it is immutable)."""
-    cols = spline._cache.get("recipe.columns")
-    if cols is None:
-        knots = spline.knots
-        cols = (
-            np.array([k.time for k in knots]),
-            np.array([k.value for k in knots]),
-            np.array([k.pre_tan_slope for k in knots]),
-            np.array([k.post_tan_slope for k in knots]),
-            [k.pre_value for k in knots],
-            [k.next_interp for k in knots],
-            [k.pre_tan_width for k in knots],
-            [k.post_tan_width for k in knots],
-            any(k.pre_value is not None for k in knots),
-        )
-        spline._cache["recipe.columns"] = cols
-    return cols
-
-
 def transform_spline(spline: Spline, scale: float, offset: float, shift: float) -> Spline:
     """``scale * spline(t - shift) + offset`` as a spline, exactly, knot for knot.
 
@@ -210,33 +190,18 @@ def transform_spline(spline: Spline, scale: float, offset: float, shift: float) 
     slopes are scaled, widths kept; interpolation, dual values and extrapolation are kept (a
     sloped extrapolation's slope is scaled; loops carry over).
     """
-    if not spline.knots:
+    if not len(spline):
         return spline
     s, o, d = float(scale), float(offset), float(shift)
-    times, values, pre_slopes, post_slopes, pre_values, interps, pre_w, post_w, dual = \
-        _columns(spline)
-    if dual:
-        pre_values = [None if pv is None else pv * s + o for pv in pre_values]
-    set_t, set_v, set_pv, set_i, set_pw, set_ps, set_qw, set_qs = _SET
-    new_knot = Knot.__new__
-    out = []
-    append = out.append
-    for t, v, pv, i, pw, ps, qw, qs in zip(
-        (times + d).tolist(), (values * s + o).tolist(), pre_values, interps, pre_w,
-        (pre_slopes * s).tolist(), post_w, (post_slopes * s).tolist(), strict=True,
-    ):
-        n = new_knot(Knot)
-        set_t(n, t)
-        set_v(n, v)
-        set_pv(n, pv)
-        set_i(n, i)
-        set_pw(n, pw)
-        set_ps(n, ps)
-        set_qw(n, qw)
-        set_qs(n, qs)
-        append(n)
+    # A handful of numpy operations on the knot columns: this runs for every target on every
+    # edit, and no Knot object is made unless someone reads the result's knots.
+    c = spline.columns
+    columns = KnotColumns._adopt(
+        c.time + d, c.value * s + o, c.pre_value * s + o, c.dual, c.interp,
+        c.pre_tan_width, c.pre_tan_slope * s, c.post_tan_width, c.post_tan_slope * s,
+    )
     pre, post = _transform_extrap(spline.pre_extrap, s), _transform_extrap(spline.post_extrap, s)
-    return Spline(tuple(out), pre, post)
+    return Spline.from_columns(columns, pre, post)
 
 
 def constant_spline(value: float, time: float) -> Spline:
@@ -248,31 +213,50 @@ def constant_spline(value: float, time: float) -> Spline:
 
 
 def _is_periodic_spline(spline: Spline) -> bool:
-    return (len(spline.knots) >= 2 and spline.pre_extrap.mode.is_loop
+    return (len(spline) >= 2 and spline.pre_extrap.mode.is_loop
             and spline.post_extrap.mode.is_loop)
 
 
-def _baked_spline(baked: BakedAvar) -> Spline:
-    """A sparse curve spline fitted to a baked avar's samples (held outside, like the samples)."""
+def _baked_spline(baked: BakedAvar, shot: Shot | None = None) -> Spline:
+    """A sparse curve spline fitted to a baked avar's samples.
+
+    Held outside, like the samples, unless ``shot`` loops: then one cycle, the frame range
+    ``[start, end + 1)`` with frame ``end + 1`` being frame ``start`` again, is fitted and
+    loops (repeat, joined without a jump), so a shift reading across the seam reads the next
+    cycle.
+    """
     from recipe_editor.core.fitting import fit_spline
 
     if baked.times.size == 0:
         return Spline()
     if baked.times.size == 1:
         return constant_spline(float(baked.values[0]), float(baked.times[0]))
-    key = hash(baked)
+    cycle = (float(shot.start), float(shot.end - shot.start + 1.0)) \
+        if shot is not None and shot.loop and shot.end >= shot.start else None
+    key = (hash(baked), cycle)
     cached = _BAKED_CACHE.get(key)
     if cached is not None and cached[0] == baked:
         return cached[1]
-    fitted = fit_spline(baked.times, baked.values, [baked.times[0], baked.times[-1]],
-                        max_knots=int(baked.times.size))
+    fitted = None
+    if cycle is not None:
+        a, period = cycle
+        t = baked.times[(baked.times > a) & (baked.times < a + period)]
+        t = np.concatenate([[a], t, [a + period]])
+        v = np.asarray(baked.eval(t), dtype=float)
+        v[-1] = v[0]
+        if t.size >= 3:
+            loop_fit = fit_spline(t, v, [a, a + period], max_knots=int(t.size))
+            fitted = _close_loop(loop_fit, 0.0)
+    if fitted is None:
+        fitted = fit_spline(baked.times, baked.values, [baked.times[0], baked.times[-1]],
+                            max_knots=int(baked.times.size))
     if len(_BAKED_CACHE) >= 64:
         _BAKED_CACHE.clear()
     _BAKED_CACHE[key] = (baked, fitted)
     return fitted
 
 
-_BAKED_CACHE: dict[int, tuple[BakedAvar, Spline]] = {}
+_BAKED_CACHE: dict[tuple[int, tuple[float, float] | None], tuple[BakedAvar, Spline]] = {}
 
 
 def filtered_source(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> Spline:
@@ -280,9 +264,10 @@ def filtered_source(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> S
 
     With no filter it is the source itself (a baked source fitted to a spline).
     """
-    spline = _baked_spline(source_curve) if isinstance(source_curve, BakedAvar) else source_curve
+    spline = (_baked_spline(source_curve, shot) if isinstance(source_curve, BakedAvar)
+              else source_curve)
     flt = ingredient.filter
-    if flt is None or not spline.knots:
+    if flt is None or not len(spline):
         return spline
     shifts = [tgt.shift for tgt in ingredient.targets] or [0.0]
     window = (min(shifts), max(shifts), shot.start, shot.end, shot.loop)
@@ -307,10 +292,11 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
     from recipe_editor.core.filtering import fft_filter
     from recipe_editor.core.fitting import fit_spline
 
-    n_knots = max(len(spline.knots), 1)
+    n_knots = max(len(spline), 1)
     budget = max(KNOT_BUDGET_FACTOR * n_knots, 2)
     step = 1.0 / SAMPLES_PER_FRAME
     src_times = spline.times
+    src_values = spline.columns.value
 
     if _is_periodic_spline(spline) or shot.loop:
         if _is_periodic_spline(spline):
@@ -322,7 +308,7 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
             knot_times = spline.times
             if spline.post_extrap.mode is ExtrapMode.LOOP_OSCILLATE:
                 knot_times = np.concatenate([knot_times, 2 * b - knot_times[-2::-1]])
-            drift = (spline.knots[-1].value - spline.knots[0].value
+            drift = (float(src_values[-1]) - float(src_values[0])
                      if spline.post_extrap.mode is ExtrapMode.LOOP_REPEAT else 0.0)
         else:
             a = float(shot.start)
@@ -349,7 +335,7 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
         fitted = fit_spline(t_fit, v_fit, knot_times, max_knots=max(budget, len(knot_times)))
         if jumps:
             reset = Extrapolation(ExtrapMode.LOOP_RESET)
-            return Spline(fitted.knots, reset, reset)
+            return Spline.from_columns(fitted.columns, reset, reset)
         return _close_loop(fitted, keep_drift)
 
     lo = float(shot.start) - max(max(shifts), 0.0)
@@ -368,13 +354,16 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
 def _close_loop(fitted: Spline, drift: float) -> Spline:
     """Make the last knot's value repeat the first's (plus ``drift``) so a repeat loop joins
     without a jump; the two tangents stay as fitted, so a corner at the join is kept."""
-    knots = list(fitted.knots)
-    first, last = knots[0], knots[-1]
-    value = 0.5 * (first.value + last.value - drift)
-    knots[0] = replace(first, value=value)
-    knots[-1] = replace(last, value=value + drift)
+    c = fitted.columns
+    value = 0.5 * (float(c.value[0]) + float(c.value[-1]) - drift)
+    values = c.value.copy()
+    values[0] = value
+    values[-1] = value + drift
+    pre_values = np.where(c.dual, c.pre_value, values)
     loop = Extrapolation(ExtrapMode.LOOP_REPEAT)
-    return Spline(tuple(knots), loop, loop)
+    return Spline.from_columns(KnotColumns._adopt(
+        c.time, values, pre_values, c.dual, c.interp,
+        c.pre_tan_width, c.pre_tan_slope, c.post_tan_width, c.post_tan_slope), loop, loop)
 
 
 def apply_ingredient(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> dict[str, Spline]:
@@ -383,7 +372,7 @@ def apply_ingredient(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> 
     The source is filtered and fitted once; every target is then an exact transform of that.
     """
     base = filtered_source(ingredient, source_curve, shot)
-    if not base.knots:
+    if not len(base):
         # An empty source reads as 0 everywhere, so each target is its offset.
         return {tgt.avar: constant_spline(tgt.offset, shot.start) for tgt in ingredient.targets}
     changed: dict[int, list[int] | None] = {}
@@ -392,15 +381,17 @@ def apply_ingredient(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> 
         key = (tgt.avar, float(tgt.scale), float(tgt.offset), float(tgt.shift))
         prev = _TRANSFORM_CACHE.get(key)
         spline = None
-        if prev is not None and prev[0] is not base:
+        if prev is not None and prev[0] is base:
+            spline = prev[1]
+        elif prev is not None:
+            # A source made of Knot objects (an animator's curve, not a filtered one) that
+            # shares most of them with the earlier one: only the knots that moved are redone.
             where = changed.get(id(prev[0]), ...)
             if where is ...:
                 where = _changed_knots(prev[0], base)
                 changed[id(prev[0])] = where
             if where is not None:
                 spline = _patched(prev[1], base, where, *key[1:])
-        elif prev is not None:
-            spline = prev[1]
         if spline is None:
             spline = transform_spline(base, tgt.scale, tgt.offset, tgt.shift)
         if len(_TRANSFORM_CACHE) >= 1024:
@@ -410,18 +401,16 @@ def apply_ingredient(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> 
     return out
 
 
-# (target avar, scale, offset, shift) -> (the curve it was transformed from, the result).  A
-# knot drag makes a new source spline that shares every other Knot object with the old one;
-# only the knots that changed are transformed again, which keeps a drag cheap however many
-# knots and targets there are.
+# (target avar, scale, offset, shift) -> (the curve it was transformed from, the result).
 _TRANSFORM_CACHE: dict[tuple[str, float, float, float], tuple[Spline, Spline]] = {}
 
 
 def _changed_knots(old: Spline, new: Spline) -> list[int] | None:
     """Indices of the knots of ``new`` that are not the very same objects as in ``old``, or
-    ``None`` when patching would not pay (a different knot count or most knots changed)."""
-    a, b = old.knots, new.knots
-    if len(a) != len(b):
+    ``None`` when patching would not pay (knots not made yet, a different knot count or most
+    knots changed)."""
+    a, b = old._knots, new._knots
+    if a is None or b is None or len(a) != len(b):
         return None
     where = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if x is not y]
     return where if len(where) * 4 <= len(b) else None
@@ -441,6 +430,33 @@ def _patched(target: Spline, base: Spline, where: list[int], scale: float, offse
     pre = _transform_extrap(base.pre_extrap, scale)
     post = _transform_extrap(base.post_extrap, scale)
     return Spline(tuple(knots), pre, post)
+
+
+def filter_group(recipe: Recipe, index: int) -> tuple[int, ...]:
+    """Every ingredient filtered together with ingredient ``index``, in file order.
+
+    Ingredients that read the same source avar through the same filter share one filtered
+    source, valid over the union of their targets' shifts (``docs/engine.md``); an unfiltered
+    ingredient is a group of its own.
+    """
+    ing = recipe.ingredients[index]
+    if ing.filter is None:
+        return (index,)
+    return tuple(j for j, other in enumerate(recipe.ingredients)
+                 if other.source == ing.source and other.filter == ing.filter)
+
+
+def group_ingredient(recipe: Recipe, index: int) -> Ingredient:
+    """Ingredient ``index`` carrying the targets of its whole :func:`filter_group`.
+
+    Applying it gives every target of the group from one shared filtered source; for an
+    unfiltered ingredient or a group of one it is the ingredient itself.
+    """
+    group = filter_group(recipe, index)
+    ing = recipe.ingredients[index]
+    if len(group) == 1:
+        return ing
+    return ing.with_(targets=tuple(t for j in group for t in recipe.ingredients[j].targets))
 
 
 def _needed(recipe: Recipe, only: Iterable[int]) -> set[int]:
@@ -480,16 +496,23 @@ def apply_recipe(
         else set(only_ingredients)
     need = _needed(recipe, wanted)
     applied: dict[str, Spline] = {}
-    result: dict[str, Spline] = {}
+    per_ingredient: dict[int, dict[str, Spline]] = {}
     for i in order:
-        if i not in need:
+        if i not in need or i in per_ingredient:
             continue
+        # A filter group is applied at its first member's turn: every member reads the same
+        # source, which is ready by then.
         ing = recipe.ingredients[i]
         source = _source_curve(ing, applied, shot.avars)
-        out = apply_ingredient(ing, source, shot)
-        applied.update(out)
+        out = apply_ingredient(group_ingredient(recipe, i), source, shot)
+        for j in filter_group(recipe, i):
+            mine = {t.avar: out[t.avar] for t in recipe.ingredients[j].targets}
+            per_ingredient[j] = mine
+            applied.update(mine)
+    result: dict[str, Spline] = {}
+    for i in order:
         if i in wanted:
-            result.update(out)
+            result.update(per_ingredient[i])
     return result
 
 

@@ -184,12 +184,22 @@ def read_usd(path: str | os.PathLike[str]) -> Shot:
     # Ts warns on reading splines about features we never use (inner loops); errors
     # still raise and become Problems. The crate reader re-authors knots under the
     # current anti-regression mode, which would shorten wide tangents: read them as stored.
-    with Tf.DiagnosticTrap() as trap, Ts.AntiRegressionAuthoringSelector(Ts.AntiRegressionNone):
-        try:
-            return _read_usd(path)
-        finally:
-            trap.ClearWarnings()
-            trap.ClearStatuses()
+    # A damaged .usdc opens, then fails when a value is unpacked: Tf posts an error (which the
+    # trap raises on exit) or hands Python a string that is not UTF-8.
+    try:
+        with Tf.DiagnosticTrap() as trap, \
+                Ts.AntiRegressionAuthoringSelector(Ts.AntiRegressionNone):
+            try:
+                return _read_usd(path)
+            finally:
+                trap.ClearWarnings()
+                trap.ClearStatuses()
+    except Tf.ErrorException as exc:
+        raise LoadError(Problem(str(path), "", f"damaged OpenUSD data: {_first_line(exc)}")
+                        ) from None
+    except UnicodeDecodeError:
+        raise LoadError(Problem(str(path), "", "damaged OpenUSD data: a name or string in it "
+                                "is not UTF-8 text")) from None
 
 
 def _read_usd(path: str | os.PathLike[str]) -> Shot:
@@ -348,7 +358,7 @@ def _collect_avars(root: Any, file: str, problems: list[Problem]) -> dict[str, S
                         problems.append(Problem(file, where, bad))
                         continue
                     found[name] = spline
-                except (ValueError, TypeError) as exc:
+                except (ValueError, TypeError, OverflowError) as exc:
                     problems.append(Problem(file, where, f"spline cannot be read: {exc}"))
             else:
                 times = np.asarray(attr.GetTimeSamples(), dtype=float)

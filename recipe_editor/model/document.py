@@ -148,18 +148,14 @@ def _patched(entry: _Entry, source: Avar, targets: Sequence[Target]) -> dict[Tar
     changed = [j for j, (a, b) in enumerate(zip(ka, kb, strict=True)) if a is not b and a != b]
     if len(changed) * 4 > len(kb):
         return {}
-    moved = Spline(tuple(kb[j] for j in changed))
     out: dict[Target, Spline] = {}
     for t in targets:
         spline = entry.results.get(t)
-        if spline is None or len(spline.knots) != len(kb):
+        if spline is None or len(spline) != len(kb):
             continue
-        knots = list(spline.knots)
-        # The engine's own transform, on just the changed knots: identical to a full apply.
-        for j, k in zip(changed, _engine.transform_spline(moved, t.scale, t.offset,
-                                                          t.shift).knots, strict=True):
-            knots[j] = k
-        out[t] = spline.with_knots(knots)
+        # The engine's own transform, on the knot columns: a few numpy operations per target,
+        # identical to a full apply.
+        out[t] = _engine.transform_spline(source, t.scale, t.offset, t.shift)
     return out
 
 
@@ -751,7 +747,8 @@ class Document:
         Unfiltered targets are cached one by one (each is an exact knot-for-knot transform
         of the source, independent of the others); when the source differs from the cached
         one in a few knots only, just those knots are re-transformed.  A filtered ingredient
-        is cached as a whole: its filtered source depends on every target's shift.
+        is cached as a whole, together with its filter group (``engine.filter_group``): their
+        shared filtered source depends on every one of their targets' shifts.
         """
         shot, recipe = state.shot, state.recipe
         timing = _timing(shot)
@@ -759,32 +756,37 @@ class Document:
         cache: dict[tuple, _Entry] = {}
         applied: dict[str, Spline] = {}
         recomputed: list[str] = []
+        fresh_keys: set[tuple] = set()
         ingredients = recipe.ingredients
         for idx in _engine.dependency_order(recipe):
             ing = ingredients[idx]
             source = applied.get(ing.source)
             if source is None:
                 source = shot.avars[ing.source]
+            # Filtered ingredients on one source with one filter share a filtered source (the
+            # engine's filter group): they are cached, and applied, as one.
+            group = ing if ing.filter is None else _engine.group_ingredient(recipe, idx)
             key: tuple = (ing.source,) if ing.filter is None else (
-                ing.source, ing.filter, ing.targets)
+                ing.source, ing.filter, group.targets)
             entry = cache.get(key) or old_cache.get(key)
             patched = False
             if entry is not None and _same_curve(entry.source_curve, source):
                 known = entry.results
-                results = {t: known[t] for t in ing.targets if t in known}
+                results = {t: known[t] for t in group.targets if t in known}
             elif entry is not None and ing.filter is None:
                 results = _patched(entry, source, ing.targets)
                 patched = bool(results)
             else:
                 results = {}
-            missing = tuple(t for t in ing.targets if t not in results)
-            if missing or patched:
+            missing = tuple(t for t in group.targets if t not in results)
+            if missing or patched or key in fresh_keys:
                 recomputed.append(ing.name)
             if missing:
-                sub = ing if ing.filter is not None else ing.with_(targets=missing)
+                sub = group if ing.filter is not None else ing.with_(targets=missing)
                 fresh = _engine.apply_ingredient(sub, source, shot)
-                for t in missing:
+                for t in sub.targets:
                     results[t] = fresh[t.avar]
+                fresh_keys.add(key)
             for t in ing.targets:
                 applied[t.avar] = results[t]
             if ing.filter is None and key in cache:

@@ -114,7 +114,9 @@ class CurveEditor(QWidget):
     def __init__(self, document: Any, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.document = document
-        self._ingredient: int | None = None
+        # Like the table, start on the first ingredient: its targets are what the animator
+        # came to see.
+        self._ingredient: int | None = 0 if document.recipe.ingredients else None
         self._selected: tuple[str, int] | None = None
         self._press: _Press | None = None
         self._swallow_context_menu = False
@@ -215,7 +217,7 @@ class CurveEditor(QWidget):
 
         events = document.events
         callback = events.connect(self._on_event)
-        # A plain function: a bound method or a lambda over self would keep the widget alive.
+        # The document may outlive this widget: stop listening when the widget goes.
         self.destroyed.connect(lambda *_: events.disconnect(callback))
         self.view_box.setRange(xRange=(float(document.shot.start), float(document.shot.end)),
                                padding=0.04)
@@ -425,8 +427,9 @@ class CurveEditor(QWidget):
         self.legend.clear()
         for avar in self._curves:
             role = "source" if avar in self._sources else "target"
-            label = f"{avar}   ({role})" if avar == active_source else avar
-            item = QListWidgetItem(_swatch(self._colors[avar]), label)
+            item = QListWidgetItem(_swatch(self._colors[avar]), avar)
+            what = "the selected ingredient's source" if avar == active_source else role
+            item.setToolTip(f"{avar}: {what}")
             item.setData(_ROLE_AVAR, avar)
             item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
             item.setCheckState(Qt.CheckState.Unchecked if avar in self._hidden
@@ -533,6 +536,8 @@ class CurveEditor(QWidget):
                 self._end_press()
             if kind == "document":
                 self._selected = None
+                if self._ingredient is None and self.document.recipe.ingredients:
+                    self._ingredient = 0
             self._rebuild()
             if kind == "document":
                 self.frame_all()
@@ -623,7 +628,7 @@ class CurveEditor(QWidget):
             return _Press("knot", pos, avar, j, knot=self.document.curve(avar).knots[j])
         cursor_x = tr.map(QPointF(float(self.document.frame), 0.0)).x()
         axis = self.plot_item.getAxis("bottom")
-        # The axis' layout rect: its bounding rect spans the whole plot when it draws the grid.
+        # The axis' layout rect (its bounding rect may reach over the plot).
         in_axis = axis.mapRectToScene(axis.rect()).contains(
             self.plot.mapToScene(QPoint(int(px), int(py))))
         if abs(cursor_x - px) <= PICK_RADIUS - 3 or in_axis:

@@ -22,10 +22,10 @@ from PySide6.QtWidgets import (
     QGroupBox,
     QHBoxLayout,
     QHeaderView,
-    QLabel,
     QLineEdit,
     QListWidget,
     QListWidgetItem,
+    QPlainTextEdit,
     QPushButton,
     QSplitter,
     QTableWidget,
@@ -127,10 +127,11 @@ class ExtractionDialog(QDialog):
         self.results.verticalHeader().setVisible(False)
         self.results.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
         self.results.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)
-        self.warnings = QLabel(self)
+        self.warnings = QPlainTextEdit(self)
         self.warnings.setObjectName("extractWarnings")
-        self.warnings.setWordWrap(True)
-        self.warnings.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.warnings.setReadOnly(True)
+        self.warnings.setMaximumHeight(120)
+        self.warnings.setPlaceholderText("Warnings appear here after extraction.")
         self.warnings.setStyleSheet("color: #e0b050;")
 
         lists = QSplitter(Qt.Orientation.Horizontal, self)
@@ -153,10 +154,10 @@ class ExtractionDialog(QDialog):
         buttons.addWidget(close)
         lay = QVBoxLayout(self)
         lay.addLayout(top, 2)
-        lay.addWidget(self.results, 2)
-        lay.addWidget(self.warnings)
+        lay.addWidget(self.results, 3)
+        lay.addWidget(self.warnings, 1)
         lay.addLayout(buttons)
-        self.resize(760, 560)
+        self.resize(820, 680)
 
     def _preselect(self) -> None:
         """Start from the recipe's first ingredient, when there is one."""
@@ -193,6 +194,10 @@ class ExtractionDialog(QDialog):
                    if self.target_list.item(r).checkState() == Qt.CheckState.Checked]
         return source, [t for t in targets if t != source]
 
+    def warning_text(self) -> str:
+        """What the warnings box says (a refusal, the extraction's warnings, or none)."""
+        return self.warnings.toPlainText()
+
     def extract(self) -> Extraction | None:
         """Run extraction with the dialog's choices; fills the result table and warnings."""
         source, targets = self.chosen()
@@ -200,7 +205,7 @@ class ExtractionDialog(QDialog):
         self.use_button.setEnabled(False)
         self.results.setRowCount(0)
         if source is None or not targets:
-            self.warnings.setText("Choose a source and at least one target.")
+            self.warnings.setPlainText("Choose a source and at least one target.")
             return None
         QGuiApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
         try:
@@ -211,7 +216,7 @@ class ExtractionDialog(QDialog):
                 highpass=self.highpass.value() if self.highpass_on.isChecked() else None,
                 name=self.name_edit.text().strip() or "extracted")
         except (ExtractionError, ValueError) as exc:
-            self.warnings.setText(str(exc))
+            self.warnings.setPlainText(str(exc))
             return None
         finally:
             QGuiApplication.restoreOverrideCursor()
@@ -226,7 +231,7 @@ class ExtractionDialog(QDialog):
                     item.setTextAlignment(Qt.AlignmentFlag.AlignRight
                                           | Qt.AlignmentFlag.AlignVCenter)
                 self.results.setItem(r, c, item)
-        self.warnings.setText("\n".join(f"⚠ {w}" for w in result.warnings)
+        self.warnings.setPlainText("\n".join(f"⚠ {w}" for w in result.warnings)
                               if result.warnings else "No warnings.")
         self.use_button.setEnabled(True)
         return result
@@ -242,6 +247,6 @@ class ExtractionDialog(QDialog):
         try:
             self.document.set_recipe(new, f"Use extracted {new.ingredients[-1].name}")
         except ValueError as exc:
-            self.warnings.setText(str(exc))
+            self.warnings.setPlainText(str(exc))
             return
         self.accept()

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from typing import Any
 
 from PySide6.QtCore import QEvent, QPoint, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QKeyEvent, QKeySequence
+from PySide6.QtGui import QAction, QColor, QKeyEvent, QKeySequence, QPalette
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QApplication,
@@ -66,6 +66,13 @@ class Spinner(QDoubleSpinBox):
         return super().event(e)
 
 
+def _see_through(widget: QWidget) -> None:
+    """Let the row's own (alternating, selected) background show behind an inline editor."""
+    pal = widget.palette()
+    pal.setColor(QPalette.ColorRole.Base, QColor(0, 0, 0, 0))
+    widget.setPalette(pal)
+
+
 def _spinner(field: str, parent: QWidget) -> Spinner:
     lo, hi, step, decimals, suffix = FIELD_SPIN[field]
     box = Spinner(parent)
@@ -79,6 +86,7 @@ def _spinner(field: str, parent: QWidget) -> Spinner:
     box.setButtonSymbols(QDoubleSpinBox.ButtonSymbols.UpDownArrows)
     box.setFrame(False)
     box.setAlignment(Qt.AlignmentFlag.AlignRight)
+    _see_through(box)
     return box
 
 
@@ -109,6 +117,7 @@ class _IngredientHeader(QWidget):
         f = self.name.font()
         f.setBold(True)
         self.name.setFont(f)
+        _see_through(self.name)
         self.source = QComboBox(self)
         self.source.setObjectName("sourceCombo")
         self.source.setToolTip("Source avar: the hand-animated curve this ingredient copies")
@@ -131,6 +140,7 @@ class _IngredientHeader(QWidget):
         self.cutoff.setSuffix(" f")
         self.cutoff.setFocusPolicy(Qt.FocusPolicy.WheelFocus)
         self.cutoff.setToolTip("Cutoff period in frames")
+        _see_through(self.cutoff)
         arrow = QLabel("←", self)
         arrow.setStyleSheet(f"color: {theme.DIM_TEXT.name()};")
         lay.addWidget(self.name)
@@ -162,6 +172,7 @@ class IngredientTable(QWidget):
         self._top: list[QTreeWidgetItem] = []
         self._busy = 0
         self._selected_ingredient = -1
+        self._shown_recipe: Any = None
 
         self.tree = QTreeWidget(self)
         self.tree.setObjectName("ingredientTree")
@@ -370,6 +381,7 @@ class IngredientTable(QWidget):
                 self._spinners.append(spinners)
                 top.setExpanded(True)
             self._refresh_fields(range(len(self._top)))
+            self._shown_recipe = doc.recipe
             self._refresh_values()
         finally:
             self._busy -= 1
@@ -419,14 +431,19 @@ class IngredientTable(QWidget):
                 continue
             ing = recipe.ingredients[i]
             h = self._headers[i]
-            if not h.name.hasFocus():
+            # Each setter only on a real change: a same-value setText still repaints.
+            if not h.name.hasFocus() and h.name.text() != ing.name:
                 _set_blocked(h.name, h.name.setText, ing.name)
-            _set_blocked(h.source, h.source.setCurrentText, ing.source)
-            _set_blocked(h.filter_on, h.filter_on.setChecked, ing.filter is not None)
+            if h.source.currentText() != ing.source:
+                _set_blocked(h.source, h.source.setCurrentText, ing.source)
+            if h.filter_on.isChecked() != (ing.filter is not None):
+                _set_blocked(h.filter_on, h.filter_on.setChecked, ing.filter is not None)
             if ing.filter is not None:
                 k = [key for key, _ in _FILTER_TYPES].index(ing.filter.type)
-                _set_blocked(h.filter_type, h.filter_type.setCurrentIndex, k)
-                _set_blocked(h.cutoff, h.cutoff.setValue, ing.filter.cutoff_period)
+                if h.filter_type.currentIndex() != k:
+                    _set_blocked(h.filter_type, h.filter_type.setCurrentIndex, k)
+                if h.cutoff.value() != ing.filter.cutoff_period:
+                    _set_blocked(h.cutoff, h.cutoff.setValue, ing.filter.cutoff_period)
             elif h.cutoff.value() <= h.cutoff.minimum():
                 _set_blocked(h.cutoff, h.cutoff.setValue, 48.0)
             h.filter_type.setEnabled(ing.filter is not None)
@@ -476,9 +493,12 @@ class IngredientTable(QWidget):
         elif kind == "evaluated":
             if self._rebuild_timer.isActive():
                 return
-            names = set(event.ingredients)
-            idx = [i for i, ing in enumerate(self.document.recipe.ingredients) if ing.name in names]
-            self._refresh_fields(idx)
+            recipe = self.document.recipe
+            if recipe is not self._shown_recipe:
+                # Only a recipe edit (or its undo) changes what the row widgets show; a knot
+                # drag keeps the very same recipe object.
+                self._refresh_fields(range(len(self._headers)))
+                self._shown_recipe = recipe
             if event.phase == "changing":
                 # Mid-drag the values trail by one event-loop turn: off the repaint's hot path.
                 self._pending_values |= set(event.avars)
@@ -569,8 +589,10 @@ class IngredientTable(QWidget):
         name = edit.text().strip()
         if name and name != self.document.recipe.ingredients[i].name:
             self._guard(lambda: self.document.set_ingredient(i, name=name))
-        else:
-            _set_blocked(edit, edit.setText, self.document.recipe.ingredients[i].name)
+        current = self.document.recipe.ingredients[i].name
+        if edit.text() != current:
+            # Refused, blank or padded: show the name the ingredient really has.
+            _set_blocked(edit, edit.setText, current)
 
     def _set_source(self, i: int, avar: str) -> None:
         if self._busy or avar == self.document.recipe.ingredients[i].source:

@@ -47,8 +47,9 @@ RECOVERY_DELAY_MS = 3000
 
 def recipe_for_shot(shot: Shot, shot_path: str | os.PathLike[str] | None) -> Path | None:
     """The recipe a shot asks for: ``metadata["recipe"]`` (relative to the shot's folder,
-    or a bundled recipe's name), else the bundled default for the bundled default shot."""
-    from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT, resource_path
+    or a bundled recipe's name), else the bundled default for the bundled default shot, else
+    for another bundled example shot the bundled recipe of the same name."""
+    from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT, EXAMPLE_SHOTS, resource_path
 
     named = shot.metadata.get("recipe") if isinstance(shot.metadata, dict) else None
     if isinstance(named, str) and named:
@@ -63,6 +64,10 @@ def recipe_for_shot(shot: Shot, shot_path: str | os.PathLike[str] | None) -> Pat
                 return c
     if shot_path is not None and Path(shot_path).resolve() == DEFAULT_SHOT.resolve():
         return DEFAULT_RECIPE
+    if shot_path is not None and Path(shot_path).resolve().parent == EXAMPLE_SHOTS.resolve():
+        same = resource_path("recipes", f"{Path(shot_path).stem}.json")
+        if same.is_file():
+            return same
     return None
 
 
@@ -251,6 +256,9 @@ class MainWindow(QMainWindow):
             self.restoreGeometry(QByteArray(geometry))
         if isinstance(state, QByteArray | bytes):
             self.restoreState(QByteArray(state), LAYOUT_VERSION)
+        splitter = self.settings.value("window/curve_splitter")
+        if isinstance(splitter, QByteArray | bytes):
+            self.curve_editor.splitter.restoreState(QByteArray(splitter))
 
     def save_layout(self) -> None:
         """Remember geometry and dock layout in the settings."""
@@ -258,6 +266,7 @@ class MainWindow(QMainWindow):
             return
         self.settings.setValue("window/geometry", self.saveGeometry())
         self.settings.setValue("window/state", self.saveState(LAYOUT_VERSION))
+        self.settings.setValue("window/curve_splitter", self.curve_editor.splitter.saveState())
         self.settings.sync()
 
     def reset_layout(self) -> None:
@@ -436,7 +445,6 @@ class MainWindow(QMainWindow):
             self.show_message(f"the recipe does not fit this shot ({exc}); started an empty one")
         self._saved_shot = doc.shot
         self._saved_recipe = doc.recipe
-        self._rebind_chain_view()
         self._update_title()
         self.show_message(f"opened {Path(path).name}")
         return True
@@ -461,10 +469,6 @@ class MainWindow(QMainWindow):
         self._update_title()
         self.show_message(f"opened {Path(path).name}")
         return True
-
-    def _rebind_chain_view(self) -> None:
-        # A new character needs a new rig in the 3D view; the view rebuilds from the document.
-        self.chain_view.set_document(self.document)
 
     def save_recipe(self) -> bool:
         """Save the recipe to its file (asks for one when it has none)."""
@@ -494,7 +498,7 @@ class MainWindow(QMainWindow):
         path = str(path)
         try:
             save_recipe(self.document.recipe, path)
-        except (OSError, LoadError) as exc:
+        except Exception as exc:  # a failed save must never take the editor down
             QMessageBox.critical(self, "Could not save the recipe", f"{path}: {exc}")
             return False
         self.document.recipe_path = path
@@ -527,7 +531,7 @@ class MainWindow(QMainWindow):
         except LoadError as exc:
             QMessageBox.critical(self, "Could not export the shot", _problems_text(exc.problems))
             return False
-        except OSError as exc:
+        except Exception as exc:  # nor a failed export
             QMessageBox.critical(self, "Could not export the shot", f"{path}: {exc}")
             return False
         self._saved_shot = self.document.shot
@@ -621,7 +625,6 @@ class MainWindow(QMainWindow):
                     self.show_message(f"could not restore: {exc}")
                     return False
                 path.unlink(missing_ok=True)
-                self._rebind_chain_view()
                 # The restored work is unsaved: keep the window marked modified.
                 self._saved_shot = self._saved_recipe = None  # type: ignore[assignment]
                 self._update_title()

@@ -80,3 +80,5 @@ def test_the_recipe_a_shot_asks_for(tmp_path):
     beside = Shot(metadata={"recipe": "mine.json"})
     assert recipe_for_shot(beside, tmp_path / "shot.json") == tmp_path / "mine.json"
     assert recipe_for_shot(Shot(metadata={"recipe": "no_such"}), tmp_path / "s.json") is None
+    dino = DEFAULT_SHOT.parent / "dino_tail_walk.json"
+    assert recipe_for_shot(Shot(), dino) == resource_path("recipes", "dino_tail_walk.json")

@@ -10,6 +10,8 @@ import ast
 import importlib.util
 import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -216,3 +218,30 @@ def test_the_scan_sees_what_it_looks_for() -> None:
             "spline.eval(t)\napp.exec()\n")
     found = forbidden(text, "m.py")
     assert len(found) == 5, found  # the two method calls are not eval/exec builtins
+
+
+# ---------------------------------------------------------------- crashes below Python
+
+CRASHERS = BAD / "crashers"
+_READ_IN_CHILD = """
+import sys
+from recipe_editor.io.errors import LoadError
+from recipe_editor.io.usd import read_usd
+try:
+    read_usd(sys.argv[1])
+except LoadError as exc:
+    print("refused:", exc)
+else:
+    print("loaded")
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="OpenUSD 26.11 segfaults in Usd.Stage.Open on this .usdc "
+                   "(the shot-format example written by write_usd, one byte changed at offset 89, "
+                   "found by fuzzing); read_usd cannot catch a crash in C++")
+def test_a_damaged_usdc_that_crashes_openusd_is_refused() -> None:
+    path = CRASHERS / "usdc_one_byte_changed.usdc"
+    proc = subprocess.run([sys.executable, "-c", _READ_IN_CHILD, str(path)], capture_output=True,
+                          text=True, timeout=120, check=False)
+    assert proc.returncode == 0, f"the reader died with status {proc.returncode}"
+    assert proc.stdout.startswith("refused:")

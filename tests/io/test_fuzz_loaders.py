@@ -123,7 +123,7 @@ def structural_mutation(draw: st.DrawFn, kind: str) -> tuple[str, str, list[str]
             if not box:
                 box.append(None)
         elif what == "wrong_type":
-            parent[key] = draw(st.sampled_from(WRONG_VALUES))
+            parent[key] = copy.deepcopy(draw(st.sampled_from(WRONG_VALUES)))  # lists are shared
         elif what == "raw_number":
             parent[key] = _raw(draw(st.sampled_from(RAW_TOKENS)))
         elif what == "swap_type_of_number":
@@ -251,9 +251,9 @@ def fuzz_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("fuzz")
 
 
-# Example counts: ~1300 in all, about 15 s alone on a 2-core machine.
+# Example counts: 1750 in all, about 10 s alone on a loaded 2-core machine.
 @pytest.mark.parametrize("kind", sorted(LOADERS))
-@settings(max_examples=200, **FUZZ_SETTINGS)
+@settings(max_examples=300, **FUZZ_SETTINGS)
 @given(data=st.data())
 def test_structural_mutations_only_raise_load_error(kind: str, data: st.DataObject,
                                                     fuzz_dir: Path) -> None:
@@ -264,7 +264,7 @@ def test_structural_mutations_only_raise_load_error(kind: str, data: st.DataObje
 
 
 @pytest.mark.parametrize("kind", sorted(LOADERS))
-@settings(max_examples=120, **FUZZ_SETTINGS)
+@settings(max_examples=150, **FUZZ_SETTINGS)
 @given(data=st.data())
 def test_byte_mutations_only_raise_load_error(kind: str, data: st.DataObject,
                                               fuzz_dir: Path) -> None:
@@ -343,7 +343,7 @@ def usda_mutation(draw: st.DrawFn, seeds: dict[str, bytes]) -> tuple[str, bytes,
     return name, data, f"token {old!r} -> {new!r}"
 
 
-@settings(max_examples=300, **FUZZ_SETTINGS)
+@settings(max_examples=400, **FUZZ_SETTINGS)
 @given(data=st.data())
 def test_usda_mutations_only_raise_load_error(data: st.DataObject, usda_seeds: dict[str, bytes],
                                               fuzz_dir: Path) -> None:

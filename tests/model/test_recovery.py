@@ -1,4 +1,4 @@
-"""The recovery file: written atomically, found after a crash, never offered while its editor runs."""
+"""The recovery file: atomic writes, found after a crash, never offered while its editor runs."""
 
 from __future__ import annotations
 

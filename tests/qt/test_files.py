@@ -99,3 +99,15 @@ def test_opening_a_recipe_replaces_it_and_clears_undo(window, tmp_path):
     assert not window.isWindowModified()
     assert window.ingredient_table.spinner(0, 0, "scale").value() == doc.recipe.ingredients[0] \
         .targets[0].scale
+
+
+def test_save_in_the_close_prompt_writes_the_recipe(make_window, tmp_path):
+    recipe_path = tmp_path / "swim.json"
+    shutil.copyfile(DEFAULT_RECIPE, recipe_path)
+    window = make_window(DEFAULT_SHOT, recipe_path)
+    window.document.set_target(1, 0, offset=-4.0)
+    seen: list[str] = []
+    answer_modal(QMessageBox.StandardButton.Save, seen)
+    window.close()
+    assert seen and not window.isVisible()
+    assert load_recipe(recipe_path).ingredients[1].targets[0].offset == -4.0

@@ -201,3 +201,42 @@ def test_add_and_remove_targets_and_ingredients_with_the_buttons(small, qtbot):
         doc.undo()
     assert [t.avar for t in doc.recipe.ingredients[0].targets] == ["c.rz"]
     assert not doc.can_undo
+
+
+def test_delete_in_the_table_removes_the_selected_target(window, qtbot):
+    table, doc = window.ingredient_table, window.document
+    avars = [t.avar for t in doc.recipe.ingredients[0].targets]
+    table.select(0, 1)
+    window.activateWindow()
+    table.tree.setFocus()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window and table.tree.hasFocus(),
+                    timeout=3000)
+    QTest.keyClick(table.tree, Qt.Key.Key_Delete)
+    assert [t.avar for t in doc.recipe.ingredients[0].targets] == avars[:1] + avars[2:]
+    assert doc.undo_text == f"Remove target {avars[1]}"
+    assert avars[1] not in window.curve_editor.shown_avars()
+
+
+def test_renaming_an_ingredient_and_a_refused_rename(small, qtbot):
+    doc, table, _ = small
+    QTest.mouseClick(table.add_ingredient_button, LEFT)
+    messages: list[str] = []
+    table.message.connect(messages.append)
+    name = table.header_widgets(0).name
+    name.setFocus()
+    qtbot.waitUntil(name.hasFocus, timeout=2000)
+    name.selectAll()
+    QTest.keyClicks(name, "swing")
+    QTest.keyClick(name, Qt.Key.Key_Return)
+    assert doc.recipe.ingredients[0].name == "swing"
+
+    qtbot.waitUntil(lambda: table.header_widgets(1).name.text() == "ingredient2", timeout=2000)
+    other = table.header_widgets(1).name
+    other.setFocus()
+    qtbot.waitUntil(other.hasFocus, timeout=2000)
+    other.selectAll()
+    QTest.keyClicks(other, "swing")
+    QTest.keyClick(other, Qt.Key.Key_Return)
+    assert [i.name for i in doc.recipe.ingredients] == ["swing", "ingredient2"]
+    assert messages and "swing" in messages[-1]
+    assert table.header_widgets(1).name.text() == "ingredient2"

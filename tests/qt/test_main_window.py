@@ -92,11 +92,14 @@ def test_dock_layout_is_remembered_between_runs(make_window):
     first = make_window()
     assert first.chain_dock.isVisible()
     first.chain_dock.hide()
+    first.curve_editor.splitter.setSizes([300, 700])
+    legend_width = first.curve_editor.splitter.sizes()[0]
     first.close_without_saving()
 
     second = make_window()
     assert not second.chain_dock.isVisible()
     assert second.ingredient_dock.isVisible()
+    assert second.curve_editor.splitter.sizes()[0] == legend_width
     second.reset_layout()
     assert second.chain_dock.isVisible()
 
@@ -130,7 +133,7 @@ def test_extraction_dialog_recovers_the_recipe_and_use_is_undoable(window, qtbot
     scale = float(dialog.results.item(0, 2).text())
     assert scale == pytest.approx(ingredient.targets[0].scale, abs=0.05)
     assert float(dialog.results.item(0, 4).text()) > 0.9
-    assert dialog.warnings.text()
+    assert dialog.warning_text()
 
     names_before = [i.name for i in doc.recipe.ingredients]
     QTest.mouseClick(dialog.use_button, LEFT)

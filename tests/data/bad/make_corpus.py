@@ -284,7 +284,8 @@ def cases() -> dict[str, tuple[str | bytes, str | list[str], str]]:
         "shot_duplicate_avar.json": (
             _text(_edit(s, lambda d: d["avars"][1].update(name="root.rz"))),
             "duplicate avar name 'root.rz'", "$.avars[1].name"),
-        "shot_duplicate_key.json": (good_shot.replace('"time": 13.0,', '"time": 13.0, "time": 14.0,'),
+        "shot_duplicate_key.json": (good_shot.replace('"time": 13.0,',
+                                                      '"time": 13.0, "time": 14.0,'),
                                     "duplicate key 'time'", f"{K1}.time"),
         "shot_unknown_top_key.json": (_text(_edit(s, lambda d: d.update(frame_rate=24))),
                                       "unknown key 'frame_rate'", "$.frame_rate"),

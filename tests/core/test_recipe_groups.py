@@ -1,0 +1,132 @@
+"""Shared filtered sources (filter groups) and looping baked sources in the engine."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from recipe_editor.core import recipe as engine
+from recipe_editor.core.extraction import extract_ingredient
+from recipe_editor.core.recipe import (
+    apply_ingredient,
+    apply_recipe,
+    filter_group,
+    group_ingredient,
+)
+from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
+from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.spline import ExtrapMode, Knot, Spline
+from recipe_editor.io.csv_import import load_csv_shot
+
+REAL = Path(__file__).resolve().parents[1] / "data" / "real-chains"
+HIGH = Filter("highpass", 30.0)
+
+
+def swim_source() -> Spline:
+    """Strokes every 8 frames on a slow turn, auto-free exact slopes."""
+    t = np.arange(1.0, 200.0, 4.0)
+    v = 20 * np.sin(2 * np.pi * t / 16) + 30 * np.sin(2 * np.pi * t / 150)
+    return Spline(tuple(Knot(float(a), float(b), None, pre_tan_width=4 / 3, post_tan_width=4 / 3)
+                        for a, b in zip(t, v, strict=True)))
+
+
+def grouped_recipe() -> Recipe:
+    return Recipe("r", (
+        Ingredient("tail", "root.rz", (Target("s1.rz", 0.5, 0.0, 1.5),
+                                       Target("s2.rz", 0.8, 1.0, 9.0)), HIGH),
+        Ingredient("plain", "root.rz", (Target("p.rz", 2.0, 0.0, 3.0),)),
+        Ingredient("fin", "root.rz", (Target("fin.ry", -0.9, 12.0, -2.0),), HIGH),
+        Ingredient("other", "root.rz", (Target("o.rz", 1.0, 0.0, 2.0),),
+                   Filter("highpass", 31.0)),
+    ))
+
+
+def test_filter_groups_share_source_and_filter() -> None:
+    recipe = grouped_recipe()
+    assert filter_group(recipe, 0) == (0, 2)
+    assert filter_group(recipe, 2) == (0, 2)
+    assert filter_group(recipe, 1) == (1,)
+    assert filter_group(recipe, 3) == (3,)
+    merged = group_ingredient(recipe, 2)
+    assert merged.name == "fin" and merged.filter == HIGH
+    assert [t.avar for t in merged.targets] == ["s1.rz", "s2.rz", "fin.ry"]
+    assert group_ingredient(recipe, 1) is recipe.ingredients[1]
+
+
+def test_a_shared_filtered_source_gives_the_targets_of_one_merged_ingredient() -> None:
+    shot = Shot(start=1.0, end=200.0, avars={"root.rz": swim_source()})
+    recipe = grouped_recipe()
+    out = apply_recipe(recipe, shot)
+    assert list(out) == ["s1.rz", "s2.rz", "p.rz", "fin.ry", "o.rz"]
+    engine._FILTER_CACHE.clear()
+    merged = Ingredient("all", "root.rz", recipe.ingredients[0].targets
+                        + recipe.ingredients[2].targets, HIGH)
+    separate = apply_ingredient(merged, shot.avars["root.rz"], shot)
+    t = np.linspace(-20.0, 230.0, 1001)
+    for avar, spline in separate.items():
+        np.testing.assert_allclose(out[avar].eval(t), spline.eval(t), rtol=0, atol=1e-12)
+    # Every member of the group reads one filtered curve: the fin is an exact transform of it
+    # (its own window alone, [start + 2, end + 2], would give a different curve near the ends).
+    base = engine.filtered_source(merged, shot.avars["root.rz"], shot)
+    np.testing.assert_allclose(out["fin.ry"].eval(t),
+                               -0.9 * base.eval(t + 2.0) + 12.0, rtol=0, atol=1e-9)
+    alone = apply_ingredient(recipe.ingredients[2], shot.avars["root.rz"], shot)["fin.ry"]
+    assert np.max(np.abs(alone.eval(t) - out["fin.ry"].eval(t))) > 1e-6
+
+
+def test_only_ingredients_of_a_group_member() -> None:
+    shot = Shot(start=1.0, end=200.0, avars={"root.rz": swim_source()})
+    recipe = grouped_recipe()
+    full = apply_recipe(recipe, shot)
+    only = apply_recipe(recipe, shot, only_ingredients=[2])
+    assert list(only) == ["fin.ry"]
+    assert only["fin.ry"] == full["fin.ry"]
+
+
+def looping_baked_shot() -> Shot:
+    frames = np.arange(0.0, 48.0)
+    values = 10 * np.sin(2 * np.pi * frames / 48) + 3 * np.cos(4 * np.pi * frames / 48)
+    return Shot(start=0.0, end=47.0, loop=True, avars={"root.rz": BakedAvar(frames, values)})
+
+
+@pytest.mark.parametrize("shift", [6.0, -9.5, 30.0])
+def test_a_looping_shot_loops_its_baked_source(shift: float) -> None:
+    shot = looping_baked_shot()
+    ing = Ingredient("tail", "root.rz", (Target("t.rz", 1.5, 2.0, shift),))
+    target = apply_ingredient(ing, shot.avars["root.rz"], shot)["t.rz"]
+    assert target.pre_extrap.mode is ExtrapMode.LOOP_REPEAT
+    assert target.post_extrap.mode is ExtrapMode.LOOP_REPEAT
+    frames = shot.frames()
+    # Frame end + 1 is frame start again: a shift reads the neighbouring cycle across the seam.
+    baked = shot.avars["root.rz"]
+    expected = 1.5 * np.interp(frames - shift, baked.times, baked.values, period=48.0) + 2.0
+    span = float(np.ptp(expected))
+    assert np.max(np.abs(target.eval(frames) - expected)) < 0.02 * span
+
+
+def test_a_non_looping_shot_holds_its_baked_source() -> None:
+    shot = looping_baked_shot()
+    held = Shot(start=0.0, end=47.0, avars=shot.avars)
+    target = apply_ingredient(Ingredient("tail", "root.rz", (Target("t.rz", 1.0, 0.0, 6.0),)),
+                              held.avars["root.rz"], held)["t.rz"]
+    assert target.pre_extrap.mode is ExtrapMode.HELD
+    before = target.eval([0.0, 3.0, 6.0])
+    assert before[0] == before[1] == before[2]
+    assert abs(before[0] - held.avars["root.rz"].eval(0.0)) < 0.01 * 26.0
+
+
+def test_a_looping_real_tail_applies_as_well_as_it_was_extracted() -> None:
+    """qfox_tail_Walk loops: Tail6-8 lead by about 6 frames, so they read across the seam."""
+    shot = load_csv_shot(REAL / "qfox_tail_Walk.csv")
+    assert shot.loop
+    names = list(shot.avars)
+    ex = extract_ingredient(shot, names[0], names[1:])
+    out = apply_ingredient(ex.ingredient, shot.avars[names[0]], shot)
+    frames = shot.frames()
+    for row in ex.rows:
+        truth = shot.avars[row.avar].eval(frames)
+        got = out[row.avar].eval(frames)
+        r2 = 1 - np.sum((truth - got) ** 2) / np.sum((truth - truth.mean()) ** 2)
+        assert r2 > min(row.r2, 0.99) - 0.01, (row.avar, row.shift, r2, row.r2)
