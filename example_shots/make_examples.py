@@ -25,7 +25,7 @@ import numpy as np
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.rig import ALL_CHANNELS, Body, Fin, Joint, Rig, Section
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.recipe_json import save_recipe
 from recipe_editor.io.rig_json import save_rig
 from recipe_editor.io.shots import save_shot
@@ -81,6 +81,14 @@ def cycle_keys(
                           pre_tan_width=round(pre_w, 4), pre_tan_slope=round(s, 4),
                           post_tan_width=round(post_w, 4), post_tan_slope=round(s, 4)))
     return Spline(tuple(knots))
+
+
+def looping(spline: Spline, pre: ExtrapMode = ExtrapMode.LOOP_REPEAT,
+            post: ExtrapMode = ExtrapMode.LOOP_REPEAT) -> Spline:
+    """A blocked cycle that keeps cycling outside its keys, as an animator sets up a cycle: the
+    joints down the chain read the source ``shift`` frames earlier, so before the first key
+    they see the cycle's pre-roll instead of a held pose."""
+    return spline.with_(pre_extrap=Extrapolation(pre), post_extrap=Extrapolation(post))
 
 
 def chain_targets(
@@ -235,9 +243,9 @@ def tentacle_shot() -> Shot:
     """An arm waving side to side (base.rz, every 1.5 s) while it slowly lifts and lowers
     (base.ry)."""
     end = 193.0
-    wave = cycle_keys(np.arange(1.0, end + 0.5, 18.0), lambda t: 14.0)
+    wave = looping(cycle_keys(np.arange(1.0, end + 0.5, 18.0), lambda t: 14.0))
     lift_times = [1.0, 49.0, 109.0, 161.0, end]
-    lift = cycle_keys(lift_times, lambda t: 8.0, base=lambda t: -4.0, first_sign=-1.0)
+    lift = looping(cycle_keys(lift_times, lambda t: 8.0, base=lambda t: -4.0, first_sign=-1.0))
     return Shot(fps=FPS, start=1.0, end=end, character="tentacle",
                 avars={"base.rz": wave, "base.ry": lift},
                 metadata={"description": "Rough blocking: base.rz waves (keys every 18 frames), "
@@ -294,9 +302,9 @@ def dino_rig() -> Rig:
 def dino_shot() -> Shot:
     """A heavy walk: the hips sway once per stride (40 frames) and pitch twice (every step)."""
     end = 161.0
-    sway = cycle_keys(np.arange(1.0, end + 0.5, 20.0), lambda t: 5.0)
-    pitch = cycle_keys(np.arange(6.0, end + 0.5, 10.0), lambda t: 2.0, base=lambda t: 1.0,
-                       first_sign=-1.0)
+    sway = looping(cycle_keys(np.arange(1.0, end + 0.5, 20.0), lambda t: 5.0))
+    pitch = looping(cycle_keys(np.arange(1.0, end + 0.5, 10.0), lambda t: 2.0,
+                               base=lambda t: 1.0, first_sign=-1.0))
     return Shot(fps=FPS, start=1.0, end=end, character="dino_tail",
                 avars={"hips.rz": sway, "hips.ry": pitch},
                 metadata={"description": "Rough blocking of a walk: hips.rz sways +/-5 deg per "
@@ -355,7 +363,10 @@ def spine_shot() -> Shot:
     """Calm breathing, about 16 breaths a minute, not quite regular: spine1.ry alone."""
     # Inhale extends the spine a little (ry < 0), exhale lets it settle forward.
     times = [1.0, 41.0, 92.0, 131.0, 185.0, 226.0]
-    breath = cycle_keys(times, lambda t: 0.6, base=lambda t: 0.2, first_sign=1.0)
+    # Breaths are not regular, so the keys do not close a loop: before the first key the
+    # breathing is mirrored (the first key is an extreme, so the mirror is smooth).
+    breath = looping(cycle_keys(times, lambda t: 0.6, base=lambda t: 0.2, first_sign=1.0),
+                     pre=ExtrapMode.LOOP_OSCILLATE, post=ExtrapMode.LOOP_OSCILLATE)
     return Shot(fps=FPS, start=1.0, end=226.0, character="human_spine",
                 avars={"spine1.ry": breath},
                 metadata={"description": "Rough blocking: spine1.ry keyed at the end of each "

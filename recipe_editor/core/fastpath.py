@@ -50,6 +50,10 @@ FIT_TOL = 1e-11
 # this (relative) are left to the exact evaluator.
 LOOP_TOL = 1e-10
 MAX_ITERATIONS = 64
+# Where Ts's arithmetic is ill conditioned (the exact evaluator replays it)
+# its rounding noise shows in its result: a fit is accepted there only ten
+# times closer, so that noise stays far below the tolerance between checks.
+_ILL_FACTOR = 0.1
 # Bisection stops at this width in the Bezier parameter; narrower unfitted pieces are exact.
 _MIN_WIDTH = 2.0**-16
 # A spline gets a table on its second evaluation: a dragged spline is a new
@@ -169,7 +173,9 @@ def _fit_bezier(splines: Sequence[Spline], tabs: list[dict[str, np.ndarray]]) ->
                 tb = np.where(ub == 1, x3, ((seg[_ev._TA] * ub + seg[_ev._TB]) * ub
                                             + seg[_ev._TC]) * ub + x0)
                 h = tb - ta
-                fit_ok = _eligible(seg, kind, risky, ua, ub, ta, tb) & (h > 0)
+                fit_ok = h > 0
+                tol = np.where(_eligible(seg, kind, risky, ua, ub, ta, tb), FIT_TOL,
+                               _ILL_FACTOR * FIT_TOL)
                 accepted = np.zeros(sp.size, dtype=bool)
                 coef = np.full((ORDER, sp.size), np.nan)
                 idx = np.flatnonzero(fit_ok)
@@ -185,15 +191,19 @@ def _fit_bezier(splines: Sequence[Spline], tabs: list[dict[str, np.ndarray]]) ->
                         packed, flat_sid, times[order].ravel(), False
                     ).reshape(-1, times.shape[1])
                     vn, vc = vals[:, :ORDER], vals[:, ORDER:]
-                    z = vn @ _FROM_NODES.T
+                    # Fitting the change from the value at the piece's start keeps
+                    # the Vandermonde solve's rounding relative to the change.
+                    ref = vc[:, :1]
+                    z = (vn - ref) @ _FROM_NODES.T
+                    z[:, 0] += ref[:, 0]
                     c = (z / h[idx, None] ** np.arange(ORDER)).T
                     err = np.abs(_horner(c, tc - ta[idx, None]) - vc)
-                    good = np.all(err <= FIT_TOL * np.maximum(1.0, np.abs(vc)), axis=1)
+                    limit = tol[idx, None] * np.maximum(1.0, np.abs(vc))
+                    good = np.all(err <= limit, axis=1)
                     good &= np.all(np.isfinite(c), axis=0)
                     coef[:, idx] = c
                     accepted[idx] = good
-                split = ~accepted & fit_ok | (~fit_ok & (kind != _ev._EXACT))
-                split &= (ub - ua) > _MIN_WIDTH
+                split = ~accepted & (ub - ua > _MIN_WIDTH)
                 final = ~split
                 done_sp.append(sp[final])
                 done_left.append(ta[final])
@@ -252,10 +262,16 @@ def _make_base(spline: Spline, tab: dict[str, np.ndarray],
         jj[:1] = jump
         jumps.append(jj)
     first, last = float(tab["first"][0]), float(tab["last"][0])
+    left = np.concatenate(lefts) if lefts else np.zeros(0)
+    coef = np.concatenate(coefs, axis=1) if coefs else np.zeros((ORDER, 0))
+    jump = np.concatenate(jumps) if jumps else np.zeros(0, dtype=bool)
+    # Runs of exact pieces become one: fewer pieces, shorter searches.
+    dead = np.isnan(coef[0])
+    keep = ~(dead & np.concatenate(([False], dead[:-1])))
     return _Base(
-        left=np.concatenate(lefts) if lefts else np.zeros(0),
-        coef=np.concatenate(coefs, axis=1) if coefs else np.zeros((ORDER, 0)),
-        jump=np.concatenate(jumps) if jumps else np.zeros(0, dtype=bool),
+        left=left[keep],
+        coef=coef[:, keep],
+        jump=jump[keep],
         first=first,
         last=last,
         pre_line=_line(float(tab["line_base"][0]), float(tab["line_slope"][0])),
@@ -400,8 +416,7 @@ def _table(spline: Spline, lo: float, hi: float) -> _Table:
     if table is not None and table.lo <= lo and hi <= table.hi:
         return table
     if table is not None:
-        # Grow generously, so a scrolling view does not rebuild on every draw.
-        lo, hi = min(lo, 2 * table.lo - table.hi), max(hi, 2 * table.hi - table.lo)
+        lo, hi = min(lo, table.lo), max(hi, table.hi)
     table = _assemble(spline._cache["fast_base"], lo, hi)
     spline._cache["fast_table"] = table
     return table
@@ -433,10 +448,10 @@ def fast_evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[f
     if n == 0 or t.size == 0:
         return out.reshape(n, t.size)
     build_tables(splines)
-    with np.errstate(all="ignore"):
-        lo, hi = float(np.min(t)), float(np.max(t))
-        if math.isnan(lo):
-            lo, hi = float(np.nanmin(t)), float(np.nanmax(t)) if np.isfinite(t).any() else 0.0
+    lo, hi = float(np.min(t)), float(np.max(t))
+    if math.isnan(lo) or math.isnan(hi):
+        finite = t[np.isfinite(t)]
+        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
     for i, spline in enumerate(splines):
         if not spline.knots:
             out[i] = np.nan

@@ -318,7 +318,7 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
             drift = 0.0
         n = max(round(period / step), 4)
         t = a + period * np.arange(n) / n
-        values = np.asarray(spline.eval(t), dtype=float)
+        values = _sample(spline, t)
         # A repeating loop climbs by ``drift`` each cycle: filter the periodic part, and keep
         # the climb only in a low-pass (it is the slowest motion there is).
         ramp = drift * (t - a) / period
@@ -343,12 +343,73 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
     hi = max(hi, lo + 1.0)  # a one-frame shot still needs a span to filter over
     n = max(int(np.ceil((hi - lo) / step)), 1)
     t = np.linspace(lo, hi, n + 1)
-    values = np.asarray(spline.eval(t), dtype=float)
+    values = _sample(spline, t)
     filtered = fft_filter(values, flt.type, flt.cutoff_period, order=flt.order,
                           periodic=False, dt=(hi - lo) / n)
     inside = src_times[(src_times > lo) & (src_times < hi)]
     knot_times = np.concatenate([[lo], inside, [hi]])
     return fit_spline(t, filtered, knot_times, max_knots=max(budget, len(knot_times)))
+
+
+def _sample(spline: Spline, t: np.ndarray) -> np.ndarray:
+    """``spline.eval(t)``, re-evaluating only where ``spline`` differs from the spline last
+    sampled on the same grid.
+
+    A knot drag changes one knot: only the two segments beside it change, so only the samples
+    there are evaluated again (the evaluator computes every sample from its own segment alone,
+    so the rest are the same numbers).  A change at either end knot, or to a looping spline,
+    reaches the extrapolation too: then everything is evaluated.
+    """
+    key = (t.size, float(t[0]), float(t[-1]))
+    prev = _SAMPLE_CACHE.get(key)
+    values = None
+    if prev is not None and prev[0] is not spline and np.array_equal(prev[1], t):
+        span = _changed_span(prev[0], spline)
+        if span is not None:
+            lo, hi = span
+            i = int(np.searchsorted(t, lo, side="left"))
+            j = int(np.searchsorted(t, hi, side="right"))
+            values = prev[2].copy()
+            if j > i:
+                values[i:j] = spline.eval(t[i:j])
+    elif prev is not None and prev[0] is spline and np.array_equal(prev[1], t):
+        values = prev[2].copy()
+    if values is None:
+        values = np.asarray(spline.eval(t), dtype=float)
+    if len(_SAMPLE_CACHE) >= 16:
+        _SAMPLE_CACHE.clear()
+    _SAMPLE_CACHE[key] = (spline, t, values)
+    return values.copy()
+
+
+_SAMPLE_CACHE: dict[tuple[int, float, float], tuple[Spline, np.ndarray, np.ndarray]] = {}
+
+
+def _changed_span(old: Spline, new: Spline) -> tuple[float, float] | None:
+    """The closed time range outside which ``old`` and ``new`` evaluate the same, or ``None``
+    when that is not a small part of them (a different knot count or extrapolation, a loop,
+    an end knot or many knots changed)."""
+    n = len(new)
+    if (len(old) != n or n < 4 or old.pre_extrap != new.pre_extrap
+            or old.post_extrap != new.post_extrap or new.pre_extrap.mode.is_loop
+            or new.post_extrap.mode.is_loop):
+        return None
+    a, b = old.columns, new.columns
+    # NaN compares unequal, so a NaN field counts as changed: never wrongly reused.
+    diff = ((a.time != b.time) | (a.value != b.value) | (a.pre_value != b.pre_value)
+            | (a.dual != b.dual) | (a.interp != b.interp)
+            | (a.pre_tan_width != b.pre_tan_width) | (a.pre_tan_slope != b.pre_tan_slope)
+            | (a.post_tan_width != b.post_tan_width) | (a.post_tan_slope != b.post_tan_slope))
+    where = np.flatnonzero(diff)
+    if where.size == 0:
+        return (np.inf, -np.inf)
+    first, last = int(where[0]), int(where[-1])
+    # Knots 0-1 and n-2..n-1 set the extrapolation slopes.
+    if first <= 1 or last >= n - 2 or (last - first) * 4 > n:
+        return None
+    lo = min(float(a.time[first - 1]), float(b.time[first - 1]))
+    hi = max(float(a.time[last + 1]), float(b.time[last + 1]))
+    return lo, hi
 
 
 def _close_loop(fitted: Spline, drift: float) -> Spline:

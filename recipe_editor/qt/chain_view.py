@@ -383,7 +383,8 @@ class ChainView(QtWidgets.QWidget):
         direction += math.sin(math.radians(35)) * up
         direction /= np.linalg.norm(direction)
         view_angle = 30.0
-        distance = 0.48 * extent / math.tan(math.radians(view_angle / 2))
+        # Tight enough that the chain reads at a glance; an extreme pose may touch the edge.
+        distance = 0.36 * extent / math.tan(math.radians(view_angle / 2))
         camera = self.plotter.camera
         camera.focal_point = tuple(center)
         camera.position = tuple(center + distance * direction)

@@ -434,3 +434,15 @@ def test_any_valid_source_and_recipe_apply_to_a_file_that_loads(
     applied = applied_shot(r, shot)
     with tempfile.TemporaryDirectory() as folder:
         check_round_trip(applied, Path(folder))
+    if flt is None and source.knots:
+        # Unfiltered, a target is the formula (evaluated between knots, where rounding a time
+        # cannot cross a jump). Not to the last bit: a time rounds differently once shifted,
+        # and a regressive (over-wide) tangent makes a curve segment ill-conditioned in time.
+        t = shot.start + (np.arange(-40, 41) + 1 / 3) * max(length, 1.0) / 7
+        size = max(1.0, float(np.abs(source.eval(t - t)).max()),
+                   max(abs(k.value) for k in source.knots))
+        for tgt in r.ingredients[0].targets:
+            want = tgt.scale * source.eval(t - tgt.shift) + tgt.offset
+            np.testing.assert_allclose(applied.avars[tgt.avar].eval(t), want, rtol=1e-9,
+                                       atol=1e-5 * size * max(1.0, abs(tgt.scale)),
+                                       err_msg=tgt.avar)
