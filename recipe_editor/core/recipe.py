@@ -356,24 +356,29 @@ def _sample(spline: Spline, t: np.ndarray) -> np.ndarray:
     sampled on the same grid.
 
     A knot drag changes one knot: only the two segments beside it change, so only the samples
-    there are evaluated again (the evaluator computes every sample from its own segment alone,
-    so the rest are the same numbers).  A change at either end knot, or to a looping spline,
-    reaches the extrapolation too: then everything is evaluated.
+    there are evaluated again, on a spline of just the knots around them (the evaluator
+    computes every sample from its own segment alone, so every value is the same number a
+    full evaluation gives).  A change at either end knot, or to a looping spline, reaches the
+    extrapolation too: then everything is evaluated.
     """
     key = (t.size, float(t[0]), float(t[-1]))
     prev = _SAMPLE_CACHE.get(key)
     values = None
-    if prev is not None and prev[0] is not spline and np.array_equal(prev[1], t):
-        span = _changed_span(prev[0], spline)
-        if span is not None:
-            lo, hi = span
-            i = int(np.searchsorted(t, lo, side="left"))
-            j = int(np.searchsorted(t, hi, side="right"))
+    if prev is not None and np.array_equal(prev[1], t):
+        if prev[0] is spline:
             values = prev[2].copy()
-            if j > i:
-                values[i:j] = spline.eval(t[i:j])
-    elif prev is not None and prev[0] is spline and np.array_equal(prev[1], t):
-        values = prev[2].copy()
+        else:
+            span = _changed_span(prev[0], spline)
+            if span is not None:
+                values = prev[2].copy()
+                k0, k1 = span
+                c = spline.columns
+                i = int(np.searchsorted(t, c.time[k0], side="left"))
+                j = int(np.searchsorted(t, c.time[k1], side="right"))
+                if j > i:
+                    piece = KnotColumns._adopt(*(getattr(c, name)[k0:k1 + 1]
+                                                 for name in _COLUMN_NAMES))
+                    values[i:j] = Spline.from_columns(piece).eval(t[i:j])
     if values is None:
         values = np.asarray(spline.eval(t), dtype=float)
     if len(_SAMPLE_CACHE) >= 16:
@@ -383,12 +388,14 @@ def _sample(spline: Spline, t: np.ndarray) -> np.ndarray:
 
 
 _SAMPLE_CACHE: dict[tuple[int, float, float], tuple[Spline, np.ndarray, np.ndarray]] = {}
+_COLUMN_NAMES = ("time", "value", "pre_value", "dual", "interp", "pre_tan_width",
+                 "pre_tan_slope", "post_tan_width", "post_tan_slope")
 
 
-def _changed_span(old: Spline, new: Spline) -> tuple[float, float] | None:
-    """The closed time range outside which ``old`` and ``new`` evaluate the same, or ``None``
-    when that is not a small part of them (a different knot count or extrapolation, a loop,
-    an end knot or many knots changed)."""
+def _changed_span(old: Spline, new: Spline) -> tuple[int, int] | None:
+    """Knot indices ``(k0, k1)``, both unchanged, such that ``old`` and ``new`` evaluate the
+    same outside ``[time of k0, time of k1]``; ``None`` when that is not a small part of them
+    (a different knot count or extrapolation, a loop, an end knot or many knots changed)."""
     n = len(new)
     if (len(old) != n or n < 4 or old.pre_extrap != new.pre_extrap
             or old.post_extrap != new.post_extrap or new.pre_extrap.mode.is_loop
@@ -402,14 +409,12 @@ def _changed_span(old: Spline, new: Spline) -> tuple[float, float] | None:
             | (a.post_tan_width != b.post_tan_width) | (a.post_tan_slope != b.post_tan_slope))
     where = np.flatnonzero(diff)
     if where.size == 0:
-        return (np.inf, -np.inf)
+        return (n - 1, 0)
     first, last = int(where[0]), int(where[-1])
     # Knots 0-1 and n-2..n-1 set the extrapolation slopes.
     if first <= 1 or last >= n - 2 or (last - first) * 4 > n:
         return None
-    lo = min(float(a.time[first - 1]), float(b.time[first - 1]))
-    hi = max(float(a.time[last + 1]), float(b.time[last + 1]))
-    return lo, hi
+    return first - 1, last + 1
 
 
 def _close_loop(fitted: Spline, drift: float) -> Spline:

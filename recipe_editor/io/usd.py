@@ -202,6 +202,43 @@ def read_usd(path: str | os.PathLike[str]) -> Shot:
                                 "is not UTF-8 text")) from None
 
 
+#: Set in the probe's own environment so that the probe reads the file directly.
+_PROBE_ENV = "_RECIPE_EDITOR_USD_PROBE"
+_CRATE_MAGIC = b"PXR-USDC"
+
+
+def _refuse_crashing_crate(p: Path) -> None:
+    """Read a binary (crate) file in a child process first: OpenUSD can crash, not raise, on a
+    damaged one, and a crash in the editor would take the animator's unsaved work with it.
+
+    Text layers are parsed by OpenUSD's own checked parser and are read directly.
+    """
+    if os.environ.get(_PROBE_ENV):
+        return
+    with p.open("rb") as fh:
+        if fh.read(len(_CRATE_MAGIC)) != _CRATE_MAGIC:
+            return
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from recipe_editor.io.errors import LoadError\n"
+            "from recipe_editor.io.usd import read_usd\n"
+            "try:\n    read_usd(sys.argv[1])\n"
+            "except LoadError:\n    pass\n")
+    env = dict(os.environ, **{_PROBE_ENV: "1"})
+    try:
+        result = subprocess.run([sys.executable, "-c", code, str(p)], env=env,
+                                capture_output=True, timeout=300)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise LoadError(Problem(str(p), "", f"could not check the OpenUSD file: {exc}")
+                        ) from None
+    if result.returncode < 0 or result.returncode > 1:
+        raise LoadError(Problem(str(p), "", "damaged OpenUSD data: OpenUSD crashed reading "
+                                "this file (exit status "
+                                f"{result.returncode}); it was not opened"))
+
+
 def _read_usd(path: str | os.PathLike[str]) -> Shot:
     file = str(path)
     p = Path(path)
@@ -217,6 +254,7 @@ def _read_usd(path: str | os.PathLike[str]) -> Shot:
         mb = 1024 * 1024
         raise LoadError(Problem(file, "", f"file is {size / mb:.3g} MB, over the "
                                 f"{MAX_SHOT_BYTES / mb:.3g} MB limit for a shot"))
+    _refuse_crashing_crate(p)
     stage = _open(file)
     root = stage.GetDefaultPrim()
     if not root or not root.IsValid():

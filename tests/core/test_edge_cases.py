@@ -434,15 +434,21 @@ def test_any_valid_source_and_recipe_apply_to_a_file_that_loads(
     applied = applied_shot(r, shot)
     with tempfile.TemporaryDirectory() as folder:
         check_round_trip(applied, Path(folder))
-    if flt is None and source.knots:
+    if flt is None and source.knots and not regressive(source):
         # Unfiltered, a target is the formula (evaluated between knots, where rounding a time
-        # cannot cross a jump). Not to the last bit: a time rounds differently once shifted,
-        # and a regressive (over-wide) tangent makes a curve segment ill-conditioned in time.
+        # cannot cross a jump). Regressive (over-wide) tangents are left out: there Ts itself
+        # gives a shifted curve ~1e-5 apart from the original, ill-conditioned in time.
         t = shot.start + (np.arange(-40, 41) + 1 / 3) * max(length, 1.0) / 7
-        size = max(1.0, float(np.abs(source.eval(t - t)).max()),
-                   max(abs(k.value) for k in source.knots))
+        size = max(1.0, max(abs(k.value) for k in source.knots))
         for tgt in r.ingredients[0].targets:
             want = tgt.scale * source.eval(t - tgt.shift) + tgt.offset
             np.testing.assert_allclose(applied.avars[tgt.avar].eval(t), want, rtol=1e-9,
-                                       atol=1e-5 * size * max(1.0, abs(tgt.scale)),
+                                       atol=1e-7 * size * max(1.0, abs(tgt.scale)),
                                        err_msg=tgt.avar)
+
+
+def regressive(spline: Spline) -> bool:
+    """True when a curve segment's tangents are wider than the segment."""
+    ks = spline.knots
+    return any(a.next_interp is Interp.CURVE and max(a.post_tan_width, b.pre_tan_width) >
+               b.time - a.time for a, b in zip(ks, ks[1:], strict=False))

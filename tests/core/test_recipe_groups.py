@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from recipe_editor.core import recipe as engine
 from recipe_editor.core.extraction import extract_ingredient
@@ -17,7 +19,7 @@ from recipe_editor.core.recipe import (
 )
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Knot, Spline
+from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.csv_import import load_csv_shot
 
 REAL = Path(__file__).resolve().parents[1] / "data" / "real-chains"
@@ -130,3 +132,49 @@ def test_a_looping_real_tail_applies_as_well_as_it_was_extracted() -> None:
         got = out[row.avar].eval(frames)
         r2 = 1 - np.sum((truth - got) ** 2) / np.sum((truth - truth.mean()) ** 2)
         assert r2 > min(row.r2, 0.99) - 0.01, (row.avar, row.shift, r2, row.r2)
+
+
+@settings(max_examples=80, deadline=None)
+@given(moves=st.lists(st.tuples(st.integers(0, 49), st.floats(-0.45, 0.45), st.floats(-30, 30),
+                                st.sampled_from(["value", "slope", "interp", "width"])),
+                      min_size=1, max_size=6),
+       post=st.sampled_from([ExtrapMode.HELD, ExtrapMode.LINEAR, ExtrapMode.LOOP_REPEAT]))
+def test_sampling_after_a_knot_move_is_a_full_evaluation(moves, post) -> None:
+    """The drag shortcut (only the samples beside a moved knot evaluated again) gives the very
+    same numbers as evaluating everything."""
+    source = swim_source().with_(post_extrap=Extrapolation(post))
+    t = np.linspace(-20.0, 230.0, 4001)
+    engine._SAMPLE_CACHE.clear()
+    np.testing.assert_array_equal(engine._sample(source, t), source.eval(t))
+    for i, dt, dv, what in moves:
+        knots = list(source.knots)
+        k = knots[i]
+        lo = knots[i - 1].time if i else k.time - 4.0
+        hi = knots[i + 1].time if i + 1 < len(knots) else k.time + 4.0
+        if what == "value":
+            k = k.with_(time=k.time + dt * min(k.time - lo, hi - k.time), value=k.value + dv)
+        elif what == "slope":
+            k = k.with_(post_tan_slope=dv, pre_tan_slope=-dv)
+        elif what == "interp":
+            k = k.with_(next_interp=Interp.LINEAR if dv > 0 else Interp.HELD)
+        else:
+            k = k.with_(pre_tan_width=abs(dv), post_tan_width=abs(dv) / 3)
+        knots[i] = k
+        source = source.with_knots(knots)
+        np.testing.assert_array_equal(engine._sample(source, t), source.eval(t))
+
+
+def test_a_middle_knot_move_evaluates_only_the_samples_beside_it(monkeypatch) -> None:
+    source = swim_source()
+    t = np.linspace(-20.0, 230.0, 4001)
+    engine._SAMPLE_CACHE.clear()
+    engine._sample(source, t)
+    sizes: list[int] = []
+    real = Spline.eval
+    monkeypatch.setattr(Spline, "eval", lambda self, x: sizes.append(np.size(x)) or real(self, x))
+    knots = list(source.knots)
+    knots[20] = knots[20].with_(value=knots[20].value + 3.0)
+    moved = source.with_knots(knots)
+    np.testing.assert_array_equal(engine._sample(moved, t), real(moved, t))
+    # Two 4-frame segments of a 250-frame grid.
+    assert sizes[0] < t.size // 20

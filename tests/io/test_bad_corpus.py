@@ -236,10 +236,10 @@ else:
 """
 
 
-@pytest.mark.xfail(strict=True, reason="OpenUSD 26.11 segfaults in Usd.Stage.Open on this .usdc "
-                   "(the shot-format example written by write_usd, one byte changed at offset 89, "
-                   "found by fuzzing); read_usd cannot catch a crash in C++")
 def test_a_damaged_usdc_that_crashes_openusd_is_refused() -> None:
+    # OpenUSD 26.11 segfaults in Usd.Stage.Open on this .usdc (the shot-format example written
+    # by write_usd, one byte changed at offset 89, found by fuzzing): read_usd opens crate
+    # files in a child process first, so the reader refuses it instead of dying.
     path = CRASHERS / "usdc_one_byte_changed.usdc"
     proc = subprocess.run([sys.executable, "-c", _READ_IN_CHILD, str(path)], capture_output=True,
                           text=True, timeout=120, check=False)
