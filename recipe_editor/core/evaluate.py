@@ -724,7 +724,10 @@ def _as_times(times: np.ndarray | float | Sequence[float]) -> np.ndarray:
 
 
 def evaluate(spline: Spline, times: np.ndarray | float | Sequence[float]) -> np.ndarray:
-    """Values at ``times`` (any shape), as ``pxr.Ts.Spline.Eval``; NaN for an empty spline."""
+    """Values at ``times`` (any shape), as ``pxr.Ts.Spline.Eval``; NaN for an empty spline.
+
+    Always the exact path (``evaluate_many`` may use fast tables).
+    """
     t = _as_times(times)
     flat = t.ravel()
     res = _evaluate_packed(_pack([spline]), np.zeros(flat.shape, dtype=np.intp), flat, False)
@@ -761,8 +764,26 @@ def _evaluate_many(
 
 
 def evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[float]) -> np.ndarray:
-    """Values of every spline on one time grid: shape ``(len(splines), len(times))``."""
-    return _evaluate_many(splines, times, False)
+    """Values of every spline on one time grid: shape ``(len(splines), len(times))``.
+
+    From a spline's second evaluation on, its values come from a cached
+    piecewise-polynomial table (``core/fastpath.py``): equal to the exact
+    path within ~1e-11 * max(1, |value|), not bit for bit.
+    """
+    # Imported here: fastpath builds on this module.
+    from recipe_editor.core import fastpath
+
+    fast = [i for i, s in enumerate(splines) if s.knots and fastpath.wants_fast(s)]
+    if not fast:
+        return _evaluate_many(splines, times, False)
+    t = _as_times(times).ravel()
+    if len(fast) == len(splines):
+        return fastpath.fast_evaluate_many(splines, t)
+    out = np.empty((len(splines), t.size))
+    out[fast] = fastpath.fast_evaluate_many([splines[i] for i in fast], t)
+    slow = np.setdiff1d(np.arange(len(splines)), fast)
+    out[slow] = _evaluate_many([splines[i] for i in slow.tolist()], t, False)
+    return out
 
 
 def evaluate_many_derivative(

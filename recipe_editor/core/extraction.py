@@ -33,7 +33,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.fft
 
-from recipe_editor.core.recipe_types import Filter, Fit, Ingredient, Target
+from recipe_editor.core.recipe_types import (
+    OFFSET_LIMIT,
+    SCALE_LIMIT,
+    Filter,
+    Fit,
+    Ingredient,
+    Target,
+)
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.spline import ExtrapMode, Spline
 
@@ -754,6 +761,13 @@ def extract_ingredient(
     for i, avar in enumerate(targets):
         row = ExtractionRow(avar, float(shift[i]), float(scale[i]), float(offset[i]),
                             float(r2[i]), float(rms[i]), float(ncc[i]))
+        for what, value, limit in (("scale", row.scale, SCALE_LIMIT),
+                                   ("offset", row.offset, OFFSET_LIMIT)):
+            if not abs(value) <= limit:
+                raise ExtractionError(
+                    f"{avar}: the fitted {what} {value:.3g} is outside the range a recipe "
+                    f"holds [{-limit:g}, {limit:g}]; {source} barely moves compared with it"
+                )
         out_rows.append(row)
         out_targets.append(Target(avar, row.scale, row.offset, row.shift, Fit(row.r2, row.rms)))
         if not flat_target[i] and not source_flat and row.r2 < LOW_R2:

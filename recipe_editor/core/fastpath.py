@@ -43,19 +43,18 @@ from recipe_editor.core.spline import Spline
 __all__ = ["ORDER", "build_tables", "fast_evaluate", "fast_evaluate_many", "wants_fast"]
 
 # Coefficients per piece (degree ORDER - 1).
-ORDER = 6
+ORDER = 8
 # A fitted piece is accepted when within FIT_TOL * max(1, |v|) of the exact evaluator.
 FIT_TOL = 1e-11
 # Unrolled loop pieces whose time rounding could move the value by more than
 # this (relative) are left to the exact evaluator.
 LOOP_TOL = 1e-10
 MAX_ITERATIONS = 64
-# Where Ts's arithmetic is ill conditioned (the exact evaluator replays it)
-# its rounding noise shows in its result: a fit is accepted there only ten
-# times closer, so that noise stays far below the tolerance between checks.
-_ILL_FACTOR = 0.1
-# Bisection stops at this width in the Bezier parameter; narrower unfitted pieces are exact.
+# Bisection stops at this width in the Bezier parameter; narrower unfitted pieces
+# are exact.  Pieces where Ts's arithmetic is ill conditioned stop earlier:
+# they are exact whatever their size, and the bisection only trims their ends.
 _MIN_WIDTH = 2.0**-16
+_MIN_WIDTH_ILL = 2.0**-8
 # A spline gets a table on its second evaluation: a dragged spline is a new
 # Spline on every mouse move, evaluated once, and never pays for one.
 _BUILD_ON_EVALUATION = 2
@@ -173,9 +172,7 @@ def _fit_bezier(splines: Sequence[Spline], tabs: list[dict[str, np.ndarray]]) ->
                 tb = np.where(ub == 1, x3, ((seg[_ev._TA] * ub + seg[_ev._TB]) * ub
                                             + seg[_ev._TC]) * ub + x0)
                 h = tb - ta
-                fit_ok = h > 0
-                tol = np.where(_eligible(seg, kind, risky, ua, ub, ta, tb), FIT_TOL,
-                               _ILL_FACTOR * FIT_TOL)
+                fit_ok = _eligible(seg, kind, risky, ua, ub, ta, tb) & (h > 0)
                 accepted = np.zeros(sp.size, dtype=bool)
                 coef = np.full((ORDER, sp.size), np.nan)
                 idx = np.flatnonzero(fit_ok)
@@ -198,12 +195,13 @@ def _fit_bezier(splines: Sequence[Spline], tabs: list[dict[str, np.ndarray]]) ->
                     z[:, 0] += ref[:, 0]
                     c = (z / h[idx, None] ** np.arange(ORDER)).T
                     err = np.abs(_horner(c, tc - ta[idx, None]) - vc)
-                    limit = tol[idx, None] * np.maximum(1.0, np.abs(vc))
-                    good = np.all(err <= limit, axis=1)
+                    good = np.all(err <= FIT_TOL * np.maximum(1.0, np.abs(vc)), axis=1)
                     good &= np.all(np.isfinite(c), axis=0)
                     coef[:, idx] = c
                     accepted[idx] = good
-                split = ~accepted & (ub - ua > _MIN_WIDTH)
+                width = ub - ua
+                split = (~accepted & fit_ok & (width > _MIN_WIDTH)) | (
+                    ~fit_ok & (kind != _ev._EXACT) & (width > _MIN_WIDTH_ILL))
                 final = ~split
                 done_sp.append(sp[final])
                 done_left.append(ta[final])

@@ -99,6 +99,15 @@ def _basis(t: np.ndarray, kt: np.ndarray, seg: np.ndarray) -> np.ndarray:
     ])
 
 
+#: The (p, q) products of the normal equations, in the order they are added up.
+_PAIRS = tuple((p, q) for p in range(4) for q in range(p, 4))
+_P = np.array([p for p, _ in _PAIRS])
+_Q = np.array([q for _, q in _PAIRS])
+# Per block of the combined bincount: the unknown's offset from 2 * seg, and the block number.
+_BIN_SHIFT = np.concatenate([_Q, np.arange(4)])[:, None]
+_BLOCKS = np.arange(14)[:, None]
+
+
 def _solve(
     t: np.ndarray, y: np.ndarray, kt: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -109,13 +118,17 @@ def _solve(
     b = _basis(t, kt, seg)
     # Normal equations: each sample touches 4 consecutive unknowns, so the matrix is banded
     # with 3 super-diagonals; stored in solveh_banded's upper form ab[3 + i - j, j].
+    # All 14 sums (10 products b_p b_q, 4 of b_p y) in one bincount, each in a block of its
+    # own: a bin still adds its samples in order, so every sum is the same number.
+    weights = np.concatenate([b[_P] * b[_Q], b * y])
+    bins = 2 * seg + _BIN_SHIFT + m * _BLOCKS
+    sums = np.bincount(bins.ravel(), weights=weights.ravel(), minlength=14 * m).reshape(14, m)
     ab = np.zeros((4, m))
     rhs = np.zeros(m)
-    for p in range(4):
-        rhs += np.bincount(2 * seg + p, weights=b[p] * y, minlength=m)[:m]
-        for q in range(p, 4):
-            col = 2 * seg + q
-            ab[3 + p - q] += np.bincount(col, weights=b[p] * b[q], minlength=m)[:m]
+    for r, (p, q) in enumerate(_PAIRS):
+        if q == p:
+            rhs += sums[10 + p]
+        ab[3 + p - q] += sums[r]
     # A whisper of ridge keeps a knot with no samples nearby determined (its slope -> 0).
     ab[3] += 1e-12 * max(float(ab[3].max()), 1.0)
     x = solveh_banded(ab, rhs, lower=False, check_finite=False)

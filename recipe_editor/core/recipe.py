@@ -190,7 +190,7 @@ def transform_spline(spline: Spline, scale: float, offset: float, shift: float) 
     slopes are scaled, widths kept; interpolation, dual values and extrapolation are kept (a
     sloped extrapolation's slope is scaled; loops carry over).
     """
-    if not len(spline):
+    if not spline.knot_count:
         return spline
     s, o, d = float(scale), float(offset), float(shift)
     # A handful of numpy operations on the knot columns: this runs for every target on every
@@ -213,7 +213,7 @@ def constant_spline(value: float, time: float) -> Spline:
 
 
 def _is_periodic_spline(spline: Spline) -> bool:
-    return (len(spline) >= 2 and spline.pre_extrap.mode.is_loop
+    return (spline.knot_count >= 2 and spline.pre_extrap.mode.is_loop
             and spline.post_extrap.mode.is_loop)
 
 
@@ -267,7 +267,7 @@ def filtered_source(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> S
     spline = (_baked_spline(source_curve, shot) if isinstance(source_curve, BakedAvar)
               else source_curve)
     flt = ingredient.filter
-    if flt is None or not len(spline):
+    if flt is None or not spline.knot_count:
         return spline
     shifts = [tgt.shift for tgt in ingredient.targets] or [0.0]
     window = (min(shifts), max(shifts), shot.start, shot.end, shot.loop)
@@ -292,7 +292,7 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
     from recipe_editor.core.filtering import fft_filter
     from recipe_editor.core.fitting import fit_spline
 
-    n_knots = max(len(spline), 1)
+    n_knots = max(spline.knot_count, 1)
     budget = max(KNOT_BUDGET_FACTOR * n_knots, 2)
     step = 1.0 / SAMPLES_PER_FRAME
     src_times = spline.times
@@ -396,8 +396,8 @@ def _changed_span(old: Spline, new: Spline) -> tuple[int, int] | None:
     """Knot indices ``(k0, k1)``, both unchanged, such that ``old`` and ``new`` evaluate the
     same outside ``[time of k0, time of k1]``; ``None`` when that is not a small part of them
     (a different knot count or extrapolation, a loop, an end knot or many knots changed)."""
-    n = len(new)
-    if (len(old) != n or n < 4 or old.pre_extrap != new.pre_extrap
+    n = new.knot_count
+    if (old.knot_count != n or n < 4 or old.pre_extrap != new.pre_extrap
             or old.post_extrap != new.post_extrap or new.pre_extrap.mode.is_loop
             or new.post_extrap.mode.is_loop):
         return None
@@ -438,7 +438,7 @@ def apply_ingredient(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> 
     The source is filtered and fitted once; every target is then an exact transform of that.
     """
     base = filtered_source(ingredient, source_curve, shot)
-    if not len(base):
+    if not base.knot_count:
         # An empty source reads as 0 everywhere, so each target is its offset.
         return {tgt.avar: constant_spline(tgt.offset, shot.start) for tgt in ingredient.targets}
     changed: dict[int, list[int] | None] = {}

@@ -12,6 +12,12 @@ from typing import Any, Literal
 
 FilterType = Literal["highpass", "lowpass"]
 
+#: The largest |scale|, |offset| and |shift| a recipe file may hold (the JSON Schema in
+#: resources/schemas/recipe-v1.schema.json says the same; docs/recipe-format-notes.md why).
+SCALE_LIMIT = 1e6
+OFFSET_LIMIT = 1e9
+SHIFT_LIMIT = 1e6
+
 
 @dataclass(frozen=True, slots=True)
 class Filter:

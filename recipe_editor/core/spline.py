@@ -153,7 +153,7 @@ class KnotColumns:
     def from_knots(cls, knots: tuple[Knot, ...] | list[Knot]) -> KnotColumns:
         """The columns of ``knots``."""
         pre = [k.pre_value for k in knots]
-        return cls(
+        return cls._adopt(
             np.array([k.time for k in knots], dtype=float),
             np.array([k.value for k in knots], dtype=float),
             np.array([k.value if p is None else p for k, p in zip(knots, pre, strict=True)],
@@ -211,7 +211,8 @@ class Spline:
     the engine transform thousands of knots without making a ``Knot`` for each).
     """
 
-    __slots__ = ("_cache", "_columns", "_hash", "_knots", "post_extrap", "pre_extrap")
+    __slots__ = ("__weakref__", "_cache", "_columns", "_hash", "_knots", "post_extrap",
+                 "pre_extrap")
 
     pre_extrap: Extrapolation
     post_extrap: Extrapolation
@@ -286,8 +287,12 @@ class Spline:
             object.__setattr__(self, "_columns", columns)
         return columns
 
-    def __len__(self) -> int:
-        return len(self._knots) if self._knots is not None else len(self._columns)  # type: ignore[arg-type]
+    @property
+    def knot_count(self) -> int:
+        """How many knots (without making ``Knot`` objects)."""
+        # Not __len__: a spline is a value, and an empty one must stay truthy as it always was.
+        knots = self._knots
+        return len(knots) if knots is not None else len(self._columns)  # type: ignore[arg-type]
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Spline):

@@ -129,5 +129,16 @@ def dump_recipe(recipe: Recipe) -> str:
 
 
 def save_recipe(recipe: Recipe, path: str | os.PathLike[str]) -> None:
-    """Write ``recipe`` to ``path`` atomically (never a half-written file)."""
-    atomic_write_text(path, dump_recipe(recipe))
+    """Write ``recipe`` to ``path`` atomically (never a half-written file).
+
+    Raises ``ValueError`` (writing nothing) for a recipe the loader would refuse, such as a
+    scale outside the format's range: a save never writes a file nobody can open.
+    """
+    document = recipe_to_json(recipe)
+    try:
+        recipe_from_json(document, str(path))
+    except LoadError as exc:
+        lines = [f"{p.path}: {p.message}" if p.path else p.message for p in exc.problems[:5]]
+        raise ValueError(f"{path}: not saved, the recipe could not be opened again: "
+                         + "; ".join(lines)) from None
+    atomic_write_text(path, format_json(document))

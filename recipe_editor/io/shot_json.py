@@ -304,13 +304,28 @@ def dump_shot(shot: Shot) -> str:
     return format_json(shot_to_json(shot))
 
 
+def check_loadable_shot(document: dict[str, Any], path: str | os.PathLike[str]) -> None:
+    """Raise ``ValueError`` (naming the range or rule) unless the loader would accept
+    ``document``: a save never writes a file the editor cannot open again."""
+    try:
+        shot_from_json(document, str(path))
+    except LoadError as exc:
+        lines = [f"{p.path}: {p.message}" if p.path else p.message for p in exc.problems[:5]]
+        more = f" (and {len(exc.problems) - 5} more)" if len(exc.problems) > 5 else ""
+        raise ValueError(f"{path}: not saved, the shot could not be opened again: "
+                         + "; ".join(lines) + more) from None
+
+
 def save_shot_json(shot: Shot, path: str | os.PathLike[str]) -> None:
     """Write ``shot`` as JSON to ``path`` atomically.
 
-    Raises ``ValueError`` (writing nothing) when the file would be over the 50 MB a
-    shot JSON may have, since it could not be opened again; ``.usdc`` has no limit.
+    Raises ``ValueError`` (writing nothing) when the file could not be opened again: a
+    value outside the format's ranges, or over the 50 MB a shot JSON may have (``.usdc``
+    has no such limit).
     """
-    data = dump_shot(shot).encode("utf-8")
+    document = shot_to_json(shot)
+    check_loadable_shot(document, path)
+    data = format_json(document).encode("utf-8")
     if len(data) > MAX_SHOT_BYTES:
         raise ValueError(f"{path}: this shot is {len(data) / 2**20:.1f} MB as JSON, over the "
                          f"{MAX_SHOT_BYTES // 2**20} MB a shot file may have; save it as .usdc")

@@ -78,12 +78,15 @@ def _split_avar(name: str) -> tuple[list[str], str]:
 def write_usd(shot: Shot, path: str | os.PathLike[str]) -> None:
     """Write ``shot`` as an OpenUSD stage, format by extension, atomically.
 
-    Raises ``ValueError`` for an avar name that is not ``joint.attr``.
+    Raises ``ValueError`` for an avar name that is not ``joint.attr``, or for a shot the
+    readers would refuse (a value outside the format's ranges), writing nothing.
     """
     from pxr import Sdf, Usd, Vt
 
+    from recipe_editor.io.shot_json import check_loadable_shot, shot_to_json
     from recipe_editor.io.ts_convert import to_ts
 
+    check_loadable_shot(shot_to_json(shot), path)
     suffix = Path(path).suffix.lower()
     layer = Sdf.Layer.CreateAnonymous(f"shot{suffix}")
     stage = Usd.Stage.Open(layer)

@@ -151,7 +151,7 @@ def _patched(entry: _Entry, source: Avar, targets: Sequence[Target]) -> dict[Tar
     out: dict[Target, Spline] = {}
     for t in targets:
         spline = entry.results.get(t)
-        if spline is None or len(spline) != len(kb):
+        if spline is None or spline.knot_count != len(kb):
             continue
         # The engine's own transform, on the knot columns: a few numpy operations per target,
         # identical to a full apply.

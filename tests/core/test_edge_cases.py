@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import math
 import tempfile
@@ -191,9 +192,6 @@ def test_filtered_targets_at_1e12_keep_their_scale() -> None:
     assert err.max() < 0.05 * 1e12
 
 
-@pytest.mark.xfail(strict=True, reason="save_shot writes values beyond the shot format's "
-                   "[-1e12, 1e12], which load_shot then refuses; apply/save should refuse them "
-                   "with a clear error instead of writing a file the editor cannot read")
 def test_applied_values_the_shot_format_cannot_hold_are_refused_on_save(tmp_path: Path) -> None:
     """1e12 (the largest value a shot holds) scaled by 1.5 must not become an unloadable file."""
     shot = shot_of(SOURCES["wave_1e12"], SHOTS["normal"])
@@ -318,9 +316,6 @@ def test_extraction_is_finite_or_a_clear_error(source: str, target: str, frames:
         recipe_from_json(json.loads(text), "extracted.json")
 
 
-@pytest.mark.xfail(strict=True, reason="extraction finds scale 1e11 (a 1e12 target of a 10-unit "
-                   "source) and builds a recipe the recipe format refuses (scale in [-1e6, 1e6]); "
-                   "it should refuse or warn instead of producing an unloadable recipe")
 def test_an_extracted_scale_beyond_the_format_is_not_written() -> None:
     shot = _extraction_shot(SOURCES["wave"], SOURCES["wave_1e12"], SHOTS["normal"])
     try:
@@ -448,7 +443,7 @@ def test_any_valid_source_and_recipe_apply_to_a_file_that_loads(
 
 
 def regressive(spline: Spline) -> bool:
-    """True when a curve segment's tangents are wider than the segment."""
-    ks = spline.knots
-    return any(a.next_interp is Interp.CURVE and max(a.post_tan_width, b.pre_tan_width) >
-               b.time - a.time for a, b in zip(ks, ks[1:], strict=False))
+    """True unless every curve segment's two tangent widths fit in it (then its time is
+    monotonic and Ts never has to correct the curve)."""
+    return any(a.next_interp is Interp.CURVE and a.post_tan_width + b.pre_tan_width >
+               b.time - a.time for a, b in itertools.pairwise(spline.knots))

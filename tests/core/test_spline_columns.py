@@ -60,7 +60,8 @@ def test_a_columns_spline_equals_its_knots_spline(name: str) -> None:
     assert [k.next_interp for k in twin.knots] == [Interp(k.next_interp) for k in spline.knots]
     np.testing.assert_array_equal(twin.times, spline.times)
     np.testing.assert_array_equal(twin.values, spline.values)
-    assert len(twin) == len(spline) == len(spline.knots)
+    assert twin.knot_count == spline.knot_count == len(spline.knots)
+    assert Spline.from_columns(KnotColumns.from_knots(())) and Spline()
     assert repr(twin) == repr(spline)
     t = np.linspace(-70.0, 90.0, 801)
     np.testing.assert_array_equal(evaluate(columns_twin(spline), t), evaluate(spline, t))

@@ -20,6 +20,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+from recipe_editor.cli.cmd_validate import validate_file
 from recipe_editor.core.rig import Rig
 from recipe_editor.core.shot import BakedAvar, Shot
 from recipe_editor.io.errors import LoadError
@@ -260,7 +261,12 @@ def test_structural_mutations_only_raise_load_error(kind: str, data: st.DataObje
     _, text, _ = data.draw(structural_mutation(kind))
     path = fuzz_dir / f"{kind}.json"
     path.write_text(text, encoding="utf-8")
-    load_or_refuse(LOADERS[kind], path)
+    value = load_or_refuse(LOADERS[kind], path)
+    # `recipe-editor validate` reaches the same loaders through its own dispatch.
+    problems = validate_file(str(path))
+    assert all(p.file == str(path) for p in problems)
+    if kind != "rig":
+        assert (problems == []) == (value is not None)
 
 
 @pytest.mark.parametrize("kind", sorted(LOADERS))
