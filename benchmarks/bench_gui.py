@@ -172,9 +172,9 @@ def run(moves: int, use_widgets: bool) -> int:
     fps = renders / wall if wall > 0 else 0.0
     print(f"window: {'widgets' if use_widgets else 'MainWindow'} {WIDTH}x{HEIGHT}, "
           f"drag {source} knot {index}, {moves} moves, undo: {doc.undo_text!r}")
-    print(f"drag_curves_ms_median {median:.2f}")
-    print(f"drag_curves_ms_p95 {p95:.2f}")
-    print(f"drag_3d_fps {fps:.1f}")
+    print(f"drag_curves_ms_median: {median:.2f}")
+    print(f"drag_curves_ms_p95: {p95:.2f}")
+    print(f"drag_3d_fps: {fps:.1f}")
     print("breakdown (median ms): " + ", ".join(
         f"{k} {statistics.median(v):.2f}" for k, v in parts_ms.items())
         + "  (event = move handling incl. eval and views' event handlers)")

@@ -27,3 +27,10 @@ class LoadError(Exception):
             problems = [problems]
         self.problems: list[Problem] = list(problems)
         super().__init__("\n".join(str(p) for p in self.problems))
+
+    def summary(self, limit: int = 5) -> str:
+        """The first ``limit`` problems on one line, without the file name."""
+        lines = [f"{p.path}: {p.message}" if p.path else p.message
+                 for p in self.problems[:limit]]
+        more = len(self.problems) - limit
+        return "; ".join(lines) + (f" (and {more} more)" if more > 0 else "")

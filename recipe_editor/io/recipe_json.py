@@ -138,7 +138,6 @@ def save_recipe(recipe: Recipe, path: str | os.PathLike[str]) -> None:
     try:
         recipe_from_json(document, str(path))
     except LoadError as exc:
-        lines = [f"{p.path}: {p.message}" if p.path else p.message for p in exc.problems[:5]]
         raise ValueError(f"{path}: not saved, the recipe could not be opened again: "
-                         + "; ".join(lines)) from None
+                         f"{exc.summary()}") from None
     atomic_write_text(path, format_json(document))

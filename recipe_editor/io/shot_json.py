@@ -310,10 +310,8 @@ def check_loadable_shot(document: dict[str, Any], path: str | os.PathLike[str]) 
     try:
         shot_from_json(document, str(path))
     except LoadError as exc:
-        lines = [f"{p.path}: {p.message}" if p.path else p.message for p in exc.problems[:5]]
-        more = f" (and {len(exc.problems) - 5} more)" if len(exc.problems) > 5 else ""
         raise ValueError(f"{path}: not saved, the shot could not be opened again: "
-                         + "; ".join(lines) + more) from None
+                         f"{exc.summary()}") from None
 
 
 def save_shot_json(shot: Shot, path: str | os.PathLike[str]) -> None:
