@@ -2,10 +2,13 @@
 
 100 random splines of 12 knots (every interpolation, wide tangents, dual
 values, every extrapolation mode) on one grid of 2,000 times that reaches
-well outside the knots.  Prints ``ours_ms`` (tables cached on the
-splines, as in the editor), ``ours_cold_ms`` (tables built inside the timing),
-``ts_loop_ms``, ``speedup_vs_ts`` and ``max_abs_diff``; exits 1 if any value differs from Ts
-by more than 1e-9 * max(1, |value|).
+well outside the knots.  Prints ``ours_ms`` (fast tables cached on the
+splines, as in the editor after the first draw), ``ours_cold_ms`` (a first
+evaluation of fresh splines: the exact path, its tables built inside the
+timing), ``fast_build_ms`` (fitting the fast tables of 100 fresh splines, paid
+once on their third evaluation), ``ts_loop_ms``, ``speedup_vs_ts``,
+``speedup_vs_ts_cold`` and ``max_abs_diff``; exits 1 if any value differs from
+Ts by more than 1e-9 * max(1, |value|).
 
     .venv/bin/python benchmarks/bench_spline.py
 """
@@ -19,6 +22,7 @@ import numpy as np
 from pxr import Tf
 
 from recipe_editor.core.evaluate import evaluate_many
+from recipe_editor.core.fastpath import build_tables
 from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.ts_convert import to_ts
 
@@ -94,16 +98,22 @@ def run(prefix: str, wide: float) -> bool:
     grid = np.linspace(lo - 0.5 * span, hi + 0.5 * span, N_TIMES)
     ts_splines = [to_ts(s) for s in splines]
 
-    # Cold: fresh splines, so the per-spline tables are built inside the timing.
-    cold_s = float("inf")
+    # Cold: fresh splines, so the exact path's tables are built inside the
+    # timing (a first evaluation never builds a fast table).
+    cold_s = build_s = float("inf")
     for _ in range(3):
         fresh = [s.with_() for s in splines]
         start = time.perf_counter()
         evaluate_many(fresh, grid)
         cold_s = min(cold_s, time.perf_counter() - start)
-    # Warm: the tables are cached on each (immutable) spline, as in the editor,
-    # where only the spline being dragged changes.  Best of a few runs.
-    evaluate_many(splines, grid)
+        # What the third evaluation adds: fitting the fast tables.
+        start = time.perf_counter()
+        build_tables(fresh)
+        build_s = min(build_s, time.perf_counter() - start)
+    # Warm: the fast tables are cached on each (immutable) spline, as in the
+    # editor after the first draw, where only the spline being dragged changes.
+    for _ in range(3):  # a table is built on the third evaluation over many samples
+        evaluate_many(splines, grid)
     ours_s = float("inf")
     ours = np.empty(0)
     for _ in range(7):
@@ -126,7 +136,9 @@ def run(prefix: str, wide: float) -> bool:
     print(f"{prefix}ours_ms: {ours_s * 1e3:.2f}")
     print(f"{prefix}ours_cold_ms: {cold_s * 1e3:.2f}")
     print(f"{prefix}ts_loop_ms: {ts_s * 1e3:.2f}")
+    print(f"{prefix}fast_build_ms: {build_s * 1e3:.2f}")
     print(f"{prefix}speedup_vs_ts: {ts_s / ours_s:.1f}")
+    print(f"{prefix}speedup_vs_ts_cold: {ts_s / cold_s:.1f}")
     print(f"{prefix}max_abs_diff: {float(diff.max()) if diff.size else 0.0:.3g}")
     print(f"{prefix}samples_compared: {int(comparable.sum())} of {ref.size}")
     return bool(np.all(diff <= TOLERANCE * scale))

@@ -766,17 +766,22 @@ def _evaluate_many(
 def evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[float]) -> np.ndarray:
     """Values of every spline on one time grid: shape ``(len(splines), len(times))``.
 
-    From a spline's second evaluation on, its values come from a cached
-    piecewise-polynomial table (``core/fastpath.py``): equal to the exact
-    path within ~1e-11 * max(1, |value|), not bit for bit.
+    Once a spline has been drawn a few times over many samples, its values come from a
+    cached piecewise-polynomial table (``core/fastpath.py``): equal to the exact path
+    within ~1e-11 * max(1, |value|), not bit for bit.  A spline being dragged is a new
+    spline on every mouse move and never pays for building a table.
     """
     # Imported here: fastpath builds on this module.
     from recipe_editor.core import fastpath
 
-    fast = [i for i, s in enumerate(splines) if s.knots and fastpath.wants_fast(s)]
-    if not fast:
-        return _evaluate_many(splines, times, False)
     t = _as_times(times).ravel()
+    # A spline listed several times counts as one evaluation.
+    unique = {id(s): s for s in splines}
+    wants = {key: s.knot_count > 0 and fastpath.wants_fast(s, t.size)
+             for key, s in unique.items()}
+    fast = [i for i, s in enumerate(splines) if wants[id(s)]]
+    if not fast:
+        return _evaluate_many(splines, t, False)
     if len(fast) == len(splines):
         return fastpath.fast_evaluate_many(splines, t)
     out = np.empty((len(splines), t.size))

@@ -55,9 +55,11 @@ MAX_ITERATIONS = 64
 # they are exact whatever their size, and the bisection only trims their ends.
 _MIN_WIDTH = 2.0**-16
 _MIN_WIDTH_ILL = 2.0**-8
-# A spline gets a table on its second evaluation: a dragged spline is a new
+# A spline gets a table on its third evaluation over many samples: a dragged spline is a new
 # Spline on every mouse move, evaluated once, and never pays for one.
-_BUILD_ON_EVALUATION = 2
+_BUILD_ON_EVALUATION = 3
+#: Evaluations at fewer times than this never count towards building a table.
+FAST_MIN_SAMPLES = 256
 _EPS = float(np.finfo(float).eps)
 
 _NODES = 0.5 - 0.5 * np.cos((2 * np.arange(ORDER) + 1) * math.pi / (2 * ORDER))
@@ -192,7 +194,8 @@ def _fit_bezier(splines: Sequence[Spline], tabs: list[dict[str, np.ndarray]]) ->
                     # the Vandermonde solve's rounding relative to the change.
                     ref = vc[:, :1]
                     z = (vn - ref) @ _FROM_NODES.T
-                    z[:, 0] += ref[:, 0]
+                    # The start is a knot time for a segment's first piece: exact there.
+                    z[:, 0] = ref[:, 0]
                     c = (z / h[idx, None] ** np.arange(ORDER)).T
                     err = np.abs(_horner(c, tc - ta[idx, None]) - vc)
                     good = np.all(err <= FIT_TOL * np.maximum(1.0, np.abs(vc)), axis=1)
@@ -424,11 +427,18 @@ def _table(spline: Spline, lo: float, hi: float) -> _Table:
 # Public API
 
 
-def wants_fast(spline: Spline) -> bool:
-    """Count one evaluation of ``spline``; True once a table pays for itself."""
+def wants_fast(spline: Spline, n_samples: int = FAST_MIN_SAMPLES) -> bool:
+    """Count one evaluation of ``spline`` at ``n_samples`` times; True once a table pays
+    for itself (it costs about a millisecond, the price of some 20,000 exact samples).
+
+    Only evaluations of at least ``FAST_MIN_SAMPLES`` count, so a 3D pose at one frame
+    or a table cell never triggers a build.
+    """
     cache = spline._cache
     if "fast_base" in cache:
         return True
+    if n_samples < FAST_MIN_SAMPLES:
+        return False
     count = cache.get("fast_count", 0) + 1
     cache["fast_count"] = count
     return count >= _BUILD_ON_EVALUATION

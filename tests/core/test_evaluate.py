@@ -261,7 +261,7 @@ def test_evaluate_many_matches_one_at_a_time():
     dmany = evaluate_many_derivative(splines, t)
     assert many.shape == (len(splines), t.size)
     for row, drow, s in zip(many, dmany, splines, strict=True):
-        np.testing.assert_array_equal(row, evaluate(s, t))
+        np.testing.assert_allclose(row, evaluate(s, t), rtol=1e-10, atol=1e-10)
         np.testing.assert_array_equal(drow, evaluate_derivative(s, t))
 
 
@@ -271,7 +271,8 @@ def test_evaluate_many_in_chunks_matches_one_at_a_time():
     t = np.linspace(-70.0, 90.0, 1500)
     many = evaluate_many(splines, t)
     for row, s in zip(many, splines, strict=True):
-        np.testing.assert_array_equal(row, evaluate(s, t))
+        # A spline evaluated before reads its fast table: equal to 1e-10, not bit for bit.
+        np.testing.assert_allclose(row, evaluate(s, t), rtol=1e-10, atol=1e-10)
 
 
 def test_evaluate_many_of_nothing():

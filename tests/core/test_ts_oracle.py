@@ -20,6 +20,7 @@ from recipe_editor.core.evaluate import (
     evaluate_derivative,
     evaluate_many,
 )
+from recipe_editor.core.fastpath import fast_evaluate
 from recipe_editor.core.spline import (
     ExtrapMode,
     Extrapolation,
@@ -70,6 +71,7 @@ def _assert_agrees(ours: np.ndarray, ref: np.ndarray, ok: np.ndarray, what: str)
 def _check(spline: Spline, times: np.ndarray) -> None:
     ref, dref, ok = _ts_arrays(spline, times)
     _assert_agrees(evaluate(spline, times), ref, ok, "value")
+    _assert_agrees(fast_evaluate(spline, times), ref, ok, "fast-path value")
     _assert_agrees(evaluate_derivative(spline, times), dref, ok, "derivative")
 
 

@@ -1,0 +1,105 @@
+"""The fast path (cached piecewise polynomials) against the exact evaluator and Ts.
+
+``tests/core/test_ts_oracle.py`` checks ``fast_evaluate`` against ``pxr.Ts`` on
+every museum spline and on random splines; these tests check the table's
+structure: when it is built, loops far beyond the unrolled range, knot times,
+seams and odd inputs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from recipe_editor.core import fastpath
+from recipe_editor.core.evaluate import evaluate, evaluate_many
+from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from tests.museum import MUSEUM
+
+
+def _close(fast: np.ndarray, exact: np.ndarray) -> None:
+    np.testing.assert_allclose(fast, exact, rtol=1e-10, atol=1e-10)
+
+
+def _looped(mode: ExtrapMode) -> Spline:
+    knots = (
+        Knot(0.0, 0.0, post_tan_width=1.0, post_tan_slope=2.0),
+        Knot(3.0, 4.0, pre_value=1.0, pre_tan_width=1.0, post_tan_width=1.0),
+        Knot(5.0, 2.0, next_interp=Interp.HELD),
+        Knot(7.0, -1.0, pre_tan_width=0.5),
+    )
+    return Spline(knots, Extrapolation(mode), Extrapolation(mode))
+
+
+def test_a_table_is_built_on_the_third_evaluation_over_many_samples_only():
+    s = MUSEUM["s_curve"].with_()
+    t = np.linspace(-5.0, 30.0, fastpath.FAST_MIN_SAMPLES)
+    first = evaluate_many([s], t)
+    evaluate_many([s], t)
+    assert "fast_base" not in s._cache
+    third = evaluate_many([s], t)
+    assert "fast_base" in s._cache
+    _close(third, first)
+
+
+def test_evaluations_at_few_times_never_build_a_table():
+    s = MUSEUM["s_curve"].with_()
+    for _ in range(10):  # a 3D pose or a table cell: one frame at a time
+        evaluate_many([s], np.array([3.0]))
+    assert "fast_base" not in s._cache
+
+
+def test_a_spline_listed_twice_counts_one_evaluation():
+    s = MUSEUM["s_curve"].with_()
+    evaluate_many([s, s], np.arange(3.0))
+    assert "fast_base" not in s._cache
+
+
+def test_knot_times_give_the_knot_values_exactly():
+    for spline in MUSEUM.values():
+        if spline.knots:
+            np.testing.assert_array_equal(
+                fastpath.fast_evaluate(spline.with_(), spline.times), evaluate(spline, spline.times)
+            )
+
+
+def test_loops_far_beyond_the_unrolled_iterations_fall_back_to_the_exact_path():
+    for mode in (ExtrapMode.LOOP_REPEAT, ExtrapMode.LOOP_RESET, ExtrapMode.LOOP_OSCILLATE):
+        s = _looped(mode)
+        far = 7.0 * (fastpath.MAX_ITERATIONS + 5)
+        t = np.concatenate([np.linspace(-far, far, 3001), 7.0 * np.arange(-70, 71)])
+        _close(fastpath.fast_evaluate(s, t), evaluate(s, t))
+
+
+def test_loop_seams_and_jumps_in_every_iteration_match_the_exact_path():
+    for mode in (ExtrapMode.LOOP_REPEAT, ExtrapMode.LOOP_RESET, ExtrapMode.LOOP_OSCILLATE):
+        s = _looped(mode)
+        base = np.array([0.0, 3.0, 5.0, 7.0])
+        t = (base[None, :] + 7.0 * np.arange(-6, 7)[:, None]).ravel()
+        t = np.concatenate([t, np.nextafter(t, np.inf), np.nextafter(t, -np.inf)])
+        _close(fastpath.fast_evaluate(s, t), evaluate(s, t))
+
+
+def test_growing_the_time_range_extends_the_unrolled_loops():
+    s = _looped(ExtrapMode.LOOP_REPEAT)
+    near = np.linspace(-3.0, 10.0, 200)
+    _close(fastpath.fast_evaluate(s, near), evaluate(s, near))
+    wide = np.linspace(-60.0, 80.0, 2000)
+    _close(fastpath.fast_evaluate(s, wide), evaluate(s, wide))
+    assert s._cache["fast_table"].lo <= -60.0 and s._cache["fast_table"].hi >= 80.0
+
+
+def test_nan_and_infinite_times_and_empty_splines():
+    s = MUSEUM["s_curve"]
+    t = np.array([math.nan, -1e6, 1e6, 1.0])
+    _close(fastpath.fast_evaluate(s, t), evaluate(s, t))
+    assert np.isnan(fastpath.fast_evaluate(s, t)[0])
+    empty = fastpath.fast_evaluate_many([Spline(), s], np.arange(3.0))
+    assert np.isnan(empty[0]).all() and not np.isnan(empty[1]).any()
+
+
+def test_output_shape_follows_the_times():
+    s = MUSEUM["s_curve"]
+    assert fastpath.fast_evaluate(s, np.zeros((2, 3))).shape == (2, 3)
+    assert fastpath.fast_evaluate_many([s, s], np.arange(5.0)).shape == (2, 5)
