@@ -1,6 +1,6 @@
 """``recipe-editor validate FILE...``: check recipe and shot files, printing every problem.
 
-A JSON file is a recipe or a shot by its ``format`` key; ``.usda``/``.usdc``/``.usd``
+A JSON file is a recipe, a shot or a rig by its ``format`` key; ``.usda``/``.usdc``/``.usd``
 files are shots. Good files print ``FILE: ok`` on stdout; each problem of a bad one
 goes to stderr on its own line. One bad file never stops the others.
 """
@@ -38,11 +38,16 @@ def validate_file(path: str) -> list[Problem]:
             from recipe_editor.io.shot_json import shot_from_json
 
             shot_from_json(obj, path)
+        elif fmt == "animation-rig":
+            # Rigs ship beside recipes (resources/rigs/); checking them too costs nothing.
+            from recipe_editor.io.rig_json import rig_from_json
+
+            rig_from_json(obj, path)
         else:
             shown = "missing" if not isinstance(obj, dict) or "format" not in obj else repr(fmt)
             hint = "" if Path(path).suffix.lower() in JSON_SUFFIXES else " (or a .usd* shot)"
-            return [Problem(path, "$.format", f"{shown}; expected \"animation-recipe\" or "
-                            f"\"animation-shot\"{hint}")]
+            return [Problem(path, "$.format", f"{shown}; expected \"animation-recipe\", "
+                            f"\"animation-shot\" or \"animation-rig\"{hint}")]
     except LoadError as exc:
         return exc.problems
     return []

@@ -57,7 +57,7 @@ BAD_INPUTS: dict[str, tuple[str, Callable[[Path], None] | None, str | None, str]
     "truncated": ("r.json", _text(SPEC_EXAMPLE[:200]), None, "truncated"),
     "empty": ("r.json", _text(""), None, "empty"),
     "wrong_format": ("r.json", _text(_recipe(format="animation-thing")), "$.format",
-                     '"animation-recipe" or "animation-shot"'),
+                     '"animation-recipe", "animation-shot" or "animation-rig"'),
     "version_99": ("r.json", _text(_recipe(version=99)), "$.version",
                    "newer than this build reads (it reads version 1)"),
     "nan": ("r.json", _text(SPEC_EXAMPLE.replace('"shift": 4.0', '"shift": NaN')),
@@ -186,3 +186,14 @@ def test_through_a_real_subprocess(tmp_path: Path) -> None:
     assert run.returncode == 1
     assert run.stdout == f"{good}: ok\n"
     assert run.stderr == f"{deep}: nested 200000 levels deep; the limit is 100\n"
+
+
+def test_bundled_rigs_validate_and_a_broken_rig_names_its_path(tmp_path, capsys) -> None:
+    rigs = sorted(str(p) for p in (RESOURCES / "rigs").glob("*.json"))
+    assert main(["validate", *rigs]) == 0
+    bad = tmp_path / "rig.json"
+    bad.write_text('{"format": "animation-rig", "version": 1, "name": "x", "joints": 3}\n')
+    capsys.readouterr()
+    assert main(["validate", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert str(bad) in err and "$.joints" in err
