@@ -65,6 +65,9 @@ class _Entry:
 
     source_curve: Avar
     results: Mapping[Target, Spline]
+    #: The curve every result is an exact transform of (``scale * base(t - shift) + offset``):
+    #: the source or its filtered refit; None when the results are not such transforms.
+    base: Spline | None = None
 
 
 @dataclass(slots=True)
@@ -78,6 +81,9 @@ class _Evaluation:
     recomputed: tuple[str, ...] = ()
     applied_shot: Shot | None = None
     names: tuple[str, ...] = field(default=())
+    #: Target avar -> ``(base, scale, offset, shift)``: its applied spline is
+    #: ``scale * base(t - shift) + offset`` exactly (see ``Document.sample``).
+    bases: dict[str, tuple[Spline, float, float, float]] = field(default_factory=dict)
 
 
 def _timing(shot: Shot) -> tuple[float, float, float, bool]:
