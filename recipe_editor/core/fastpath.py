@@ -3,28 +3,28 @@
 The exact evaluator (``core/evaluate.py``) finds each sample's Bezier parameter
 by inverting the time cubic, some 25 numpy passes per sample.  A spline that is
 drawn again and again (every spline but the one being dragged) instead gets a
-table: its value as a piecewise polynomial of time, evaluated by scipy's
-compiled ``PPoly`` kernel in one call per spline.
+table: its value on its knot range as a piecewise polynomial of time, read by
+one compiled loop over all splines and times (``core/_fastkernel.py``, numba).
 
 How the table is made, per spline:
 
-- held and linear segments and non-loop extrapolation are pieces of degree 0
-  or 1 whose arithmetic is the exact evaluator's, operation for operation;
+- held and linear segments are pieces of degree 0 or 1, and extrapolation
+  lines are evaluated, with the exact evaluator's arithmetic;
 - each Bezier segment is bisected in its parameter until every piece is
   interpolated at Chebyshev nodes, from the exact evaluator, to within
   ``FIT_TOL * max(1, |v|)`` at three times as many check points; bisection
   in the parameter is geometric in time near a vertical tangent;
 - where Ts's own arithmetic is ill conditioned (where the exact evaluator
   replays it bit for bit rather than use its precomputed form) a piece gets
-  NaN coefficients, as do pieces that cannot be fitted;
-- loop extrapolation is unrolled into shifted (oscillate: mirrored) copies of
-  the knot range, as far as the evaluated times reach (at most
-  ``MAX_ITERATIONS`` per side), with NaN guards a few ulps wide at seams and
-  jumps, where an ulp of Ts's time arithmetic decides the side.
+  NaN coefficients, as do pieces that cannot be fitted.
 
-Every NaN the kernel returns is then recomputed with the exact evaluator, so
-the result agrees with ``pxr.Ts`` to the exact evaluator's accuracy plus the
-fit tolerance (``tests/core/test_fastpath.py`` checks it against Ts).  Only
+Looping times are mapped into the knot range with the exact evaluator's
+arithmetic, so they land exactly where Ts's do and no loop is unrolled.
+Samples on NaN pieces replay Ts's Bezier arithmetic in one numpy call for all
+splines; the few odd ones (non-finite times, a left-hand value at a knot, a
+mapped time a rounding error outside the knots) go to the exact evaluator.
+The result agrees with ``pxr.Ts`` to the exact evaluator's accuracy plus the
+fit tolerance (``tests/core/test_ts_oracle.py`` checks it against Ts).  Only
 values take this path: derivatives stay exact.
 """
 
@@ -35,21 +35,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import _ppoly
 
 from recipe_editor.core import evaluate as _ev
 from recipe_editor.core.spline import Spline
 
 __all__ = ["ORDER", "build_tables", "fast_evaluate", "fast_evaluate_many", "wants_fast"]
 
-# Coefficients per piece (degree ORDER - 1).
+# Coefficients per piece (degree ORDER - 1); _fastkernel writes out its sum for 8.
 ORDER = 8
 # A fitted piece is accepted when within FIT_TOL * max(1, |v|) of the exact evaluator.
 FIT_TOL = 1e-11
-# Unrolled loop pieces whose time rounding could move the value by more than
-# this (relative) are left to the exact evaluator.
-LOOP_TOL = 1e-10
-MAX_ITERATIONS = 64
 # Bisection stops at this width in the Bezier parameter; narrower unfitted pieces
 # are exact.  Pieces where Ts's arithmetic is ill conditioned stop earlier:
 # they are exact whatever their size, and the bisection only trims their ends.
@@ -60,7 +55,6 @@ _MIN_WIDTH_ILL = 2.0**-8
 _BUILD_ON_EVALUATION = 3
 #: Evaluations at fewer times than this never count towards building a table.
 FAST_MIN_SAMPLES = 256
-_EPS = float(np.finfo(float).eps)
 
 _NODES = 0.5 - 0.5 * np.cos((2 * np.arange(ORDER) + 1) * math.pi / (2 * ORDER))
 _CHECKS = np.concatenate(
@@ -72,34 +66,20 @@ _FROM_NODES = np.linalg.inv(np.vander(_NODES, ORDER, increasing=True))
 
 @dataclass(frozen=True, slots=True)
 class _Base:
-    """One spline's pieces on its knot range, before extrapolation.
+    """One spline's pieces on its knot range, in ``_fastkernel.evaluate_tables``'s form.
 
-    ``left[i]`` is where piece ``i`` starts (it ends where the next starts, the
-    last at ``last``); ``coef`` is ``(ORDER, m)`` in increasing powers of
-    ``t - left``; ``jump[i]`` says the value jumps at ``left[i]``.
+    ``x`` holds where each piece starts, then the last knot; ``coef`` is
+    ``(pieces, ORDER)`` in increasing powers of the time since the piece's
+    start; ``piece_seg`` is the Bezier segment (its first knot's index in
+    ``seg``, the spline's segment table) a NaN piece replays, else -1.
     """
 
-    left: np.ndarray
-    coef: np.ndarray
-    jump: np.ndarray
-    first: float
-    last: float
-    pre_line: np.ndarray
-    post_line: np.ndarray
-    pre_loop: int
-    post_loop: int
-    rise_pre: float
-    rise_post: float
-
-
-@dataclass(frozen=True, slots=True)
-class _Table:
-    """A spline's PPoly arrays, valid for times in ``[lo, hi]``."""
-
     x: np.ndarray
-    c: np.ndarray
-    lo: float
-    hi: float
+    coef: np.ndarray
+    piece_seg: np.ndarray
+    info: np.ndarray
+    loops: np.ndarray
+    seg: np.ndarray
 
 
 # ----------------------------------------------------------------------------
@@ -238,55 +218,47 @@ def _line(base: float, slope: float) -> np.ndarray:
 def _make_base(spline: Spline, tab: dict[str, np.ndarray],
                bezier: tuple[np.ndarray, np.ndarray]) -> _Base:
     n = int(tab["count"][0])
-    lefts, coefs, jumps = [], [], []
+    lefts, coefs, segs = [], [], []
     bz_left, bz_coef = bezier
     for i in range(1, n):
         code = int(tab["code"][i])
         t_i = float(tab["time"][i])
-        if i > 1:
-            left_limit = tab["value"][i - 1] if tab["code"][i - 1] == _ev._CODE_HELD else (
-                tab["pre_value"][i])
-            jump = bool(left_limit != tab["value"][i])
-        else:
-            jump = False
         if code in (_ev._CODE_HELD, _ev._CODE_LINEAR):
             slope = float(tab["line_slope"][i]) if code == _ev._CODE_LINEAR else 0.0
             lefts.append(np.array([t_i]))
             coefs.append(_line(float(tab["value"][i]), slope)[:, None])
-            jumps.append(np.array([jump]))
+            segs.append(np.array([-1]))
             continue
         t_next = float(tab["time"][i + 1])
         mine = np.flatnonzero((bz_left >= t_i) & (bz_left < t_next))
         lefts.append(bz_left[mine])
         coefs.append(bz_coef[:, mine])
-        jj = np.zeros(mine.size, dtype=bool)
-        jj[:1] = jump
-        jumps.append(jj)
-    first, last = float(tab["first"][0]), float(tab["last"][0])
+        segs.append(np.full(mine.size, i))
     left = np.concatenate(lefts) if lefts else np.zeros(0)
     coef = np.concatenate(coefs, axis=1) if coefs else np.zeros((ORDER, 0))
-    jump = np.concatenate(jumps) if jumps else np.zeros(0, dtype=bool)
-    # Runs of exact pieces become one: fewer pieces, shorter searches.
+    seg = np.concatenate(segs) if segs else np.zeros(0, dtype=np.intp)
+    # Runs of replayed pieces of one segment become one: fewer pieces, shorter searches.
     dead = np.isnan(coef[0])
-    keep = ~(dead & np.concatenate(([False], dead[:-1])))
+    keep = ~(dead & np.concatenate(([False], dead[:-1] & (seg[:-1] == seg[1:]))))
+    first, last = float(tab["first"][0]), float(tab["last"][0])
     return _Base(
-        left=left[keep],
-        coef=coef[:, keep],
-        jump=jump[keep],
-        first=first,
-        last=last,
-        pre_line=_line(float(tab["line_base"][0]), float(tab["line_slope"][0])),
-        post_line=_line(float(tab["line_base"][n]), float(tab["line_slope"][n])),
-        pre_loop=int(tab["pre_loop"][0]),
-        post_loop=int(tab["post_loop"][0]),
-        rise_pre=float(tab["repeat_offset_pre"][0]),
-        rise_post=float(tab["repeat_offset_post"][0]),
+        x=np.append(left[keep], last),
+        coef=np.ascontiguousarray(coef[:, keep].T),
+        piece_seg=np.where(dead[keep], seg[keep], -1).astype(np.int64),
+        info=np.array([
+            first, last,
+            float(tab["line_base"][0]), float(tab["line_slope"][0]),
+            float(tab["line_base"][n]), float(tab["line_slope"][n]),
+            float(tab["repeat_offset_pre"][0]), float(tab["repeat_offset_post"][0]),
+        ]),
+        loops=np.array([int(tab["pre_loop"][0]), int(tab["post_loop"][0])], dtype=np.int64),
+        seg=tab["seg"],
     )
 
 
 def build_tables(splines: Sequence[Spline]) -> None:
     """Fit and cache the pieces of every spline that has none yet (one batch)."""
-    todo = [s for s in splines if s.knots and "fast_base" not in s._cache]
+    todo = [s for s in splines if "fast_base" not in s._cache and s.knot_count]
     if not todo:
         return
     # A spline listed twice is built once.
@@ -295,132 +267,6 @@ def build_tables(splines: Sequence[Spline]) -> None:
     fits = _fit_bezier(todo, tabs)
     for s, tab, fit in zip(todo, tabs, fits, strict=True):
         s._cache["fast_base"] = _make_base(s, tab, fit)
-
-
-# ----------------------------------------------------------------------------
-# Unrolling loops into a PPoly table
-
-
-def _shift_reflect(coef: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Coefficients of ``q(s) = p(h - s)`` for each piece (increasing powers)."""
-    c = coef.copy()
-    # Taylor shift to the piece's right end, then reverse the direction.
-    for i in range(ORDER - 1):
-        for j in range(ORDER - 2, i - 1, -1):
-            c[j] = c[j] + h * c[j + 1]
-    c[1::2] = -c[1::2]
-    return c
-
-
-def _iteration(base: _Base, j: int, pre: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(left, coef, jump) of loop iteration ``j`` (1 = next to the knots) on one side."""
-    mode = base.pre_loop if pre else base.post_loop
-    span = base.last - base.first
-    shift = -j * span if pre else j * span
-    rights = np.append(base.left[1:], base.last)
-    widths = rights - base.left
-    if mode == _ev._OSCILLATE and j % 2:
-        left = (base.first + base.last + shift) - rights[::-1]
-        coef = _shift_reflect(base.coef, widths)[:, ::-1]
-        # A jump at a base piece's left is at the mirrored piece's right.
-        jump = np.append(base.jump[1:], False)[::-1]
-        widths = widths[::-1]
-    else:
-        left = base.left + shift
-        coef = base.coef.copy()
-        jump = base.jump.copy()
-        if mode == _ev._REPEAT:
-            coef[0] += (-j if pre else j) * (base.rise_pre if pre else base.rise_post)
-    # Ts maps the time into the knots first; its rounding and ours differ by a
-    # few ulps of the times involved, which a steep piece turns into value.
-    scale = np.abs(left) + abs(shift) + abs(base.first) + abs(base.last) + span
-    with np.errstate(all="ignore"):
-        powers = widths[None, :] ** np.arange(ORDER)[:, None]
-        slope_bound = np.sum(np.arange(1, ORDER)[:, None] * np.abs(coef[1:]) * powers[:-1], 0)
-        low = np.abs(coef[0]) - np.sum(np.abs(coef[1:]) * powers[1:], 0)
-        risky = 8 * _EPS * scale * slope_bound > LOOP_TOL * np.maximum(1.0, low)
-    coef[:, risky] = np.nan
-    return left, coef, jump
-
-
-def _guard(first: float, last: float, at: float) -> float:
-    """Half-width of the NaN guard at a seam or jump: a few ulps of Ts's time arithmetic."""
-    return 16 * _EPS * (abs(at) + abs(first) + abs(last) + (last - first) + 1.0)
-
-
-def _assemble(base: _Base, lo: float, hi: float) -> _Table:
-    nan_c = np.full(ORDER, np.nan)
-    span = base.last - base.first
-    lefts: list[np.ndarray] = []
-    coefs: list[np.ndarray] = []
-
-    def put(left: np.ndarray, coef: np.ndarray) -> None:
-        lefts.append(np.atleast_1d(left))
-        coefs.append(coef if coef.ndim == 2 else coef[:, None])
-
-    def put_iteration(j: int, pre: bool, seam_lo: float) -> None:
-        left, coef, jump = _iteration(base, j, pre)
-        left = left.copy()
-        left[0] = seam_lo + _guard(base.first, base.last, seam_lo)
-        for k in np.flatnonzero(jump).tolist()[::-1]:
-            g = _guard(base.first, base.last, left[k])
-            left = np.insert(left, k, left[k] - g)
-            left[k + 1] += g
-            coef = np.insert(coef, k, np.nan, axis=1)
-        put(left, coef)
-
-    lo_cov, hi_cov = -math.inf, math.inf
-    if base.pre_loop:
-        reach = (base.first - lo) / span if lo < base.first else 0.0
-        n_pre = min(MAX_ITERATIONS, math.ceil(reach)) if math.isfinite(reach) else MAX_ITERATIONS
-        if n_pre < MAX_ITERATIONS:
-            lo_cov = base.first - n_pre * span
-        start = base.first - n_pre * span
-        put(np.array([start - span]), nan_c)
-        for j in range(n_pre, 0, -1):
-            seam_lo = base.first - j * span
-            put(np.array([seam_lo - _guard(base.first, base.last, seam_lo)]), nan_c)
-            put_iteration(j, True, seam_lo)
-        put(np.array([base.first - _guard(base.first, base.last, base.first)]), nan_c)
-    else:
-        # A zero-width first piece: PPoly extrapolates it, with its origin at the first knot.
-        put(np.array([base.first]), base.pre_line)
-    put(base.left, base.coef)
-    if base.post_loop:
-        reach = (hi - base.last) / span if hi > base.last else 0.0
-        n_post = min(MAX_ITERATIONS, math.ceil(reach)) if math.isfinite(reach) else (
-            MAX_ITERATIONS)
-        if n_post < MAX_ITERATIONS:
-            hi_cov = base.last + n_post * span
-        put(np.array([base.last]), nan_c)
-        for j in range(1, n_post + 1):
-            seam_lo = base.last + (j - 1) * span
-            if j > 1:
-                put(np.array([seam_lo - _guard(base.first, base.last, seam_lo)]), nan_c)
-            put_iteration(j, False, seam_lo)
-        end = base.last + n_post * span
-        end -= _guard(base.first, base.last, end)
-        put(np.array([end]), nan_c)
-        x_end = end
-    else:
-        put(np.array([base.last]), base.post_line)
-        x_end = base.last
-    x = np.append(np.concatenate(lefts), x_end)
-    # Guards wider than a piece leave zero-width pieces, which PPoly never selects.
-    x = np.maximum.accumulate(np.nan_to_num(x, nan=-math.inf))
-    c = np.ascontiguousarray(np.concatenate(coefs, axis=1)[::-1, :, None])
-    return _Table(x=x, c=c, lo=lo_cov, hi=hi_cov)
-
-
-def _table(spline: Spline, lo: float, hi: float) -> _Table:
-    table = spline._cache.get("fast_table")
-    if table is not None and table.lo <= lo and hi <= table.hi:
-        return table
-    if table is not None:
-        lo, hi = min(lo, table.lo), max(hi, table.hi)
-    table = _assemble(spline._cache["fast_base"], lo, hi)
-    spline._cache["fast_table"] = table
-    return table
 
 
 # ----------------------------------------------------------------------------
@@ -444,36 +290,106 @@ def wants_fast(spline: Spline, n_samples: int = FAST_MIN_SAMPLES) -> bool:
     return count >= _BUILD_ON_EVALUATION
 
 
+@dataclass(frozen=True, slots=True)
+class _Pack:
+    """The tables of several splines end to end, as ``_fastkernel.evaluate_tables`` reads them."""
+
+    splines: tuple[Spline, ...]
+    x: np.ndarray
+    x_start: np.ndarray
+    coef: np.ndarray
+    piece_seg: np.ndarray
+    info: np.ndarray
+    loops: np.ndarray
+    seg: np.ndarray
+    seg_start: np.ndarray
+
+
+# The editor redraws the same splines (all but the dragged one) on every mouse
+# move: the last few packs are kept, holding their splines so no id is reused.
+_PACKS: list[_Pack] = []
+_MAX_PACKS = 4
+
+
+def _packed(splines: list[Spline], bases: list[_Base]) -> _Pack:
+    for pack in _PACKS:
+        if len(pack.splines) == len(splines) and all(
+                a is b for a, b in zip(pack.splines, splines, strict=True)):
+            return pack
+    x_start = np.zeros(len(bases) + 1, dtype=np.int64)
+    np.cumsum([b.x.size for b in bases], out=x_start[1:])
+    seg_start = np.zeros(len(bases) + 1, dtype=np.int64)
+    np.cumsum([b.seg.shape[1] for b in bases], out=seg_start[1:])
+    pack = _Pack(
+        splines=tuple(splines),
+        x=np.concatenate([b.x for b in bases]),
+        x_start=x_start,
+        coef=np.concatenate([b.coef for b in bases]),
+        piece_seg=np.concatenate([b.piece_seg for b in bases]),
+        info=np.stack([b.info for b in bases]),
+        loops=np.stack([b.loops for b in bases]),
+        seg=np.concatenate([b.seg for b in bases], axis=1),
+        seg_start=seg_start,
+    )
+    _PACKS.insert(0, pack)
+    del _PACKS[_MAX_PACKS:]
+    return pack
+
+
+def _replay(seg: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Ts's Bezier value at ``t`` on segment rows ``seg`` (one column a sample), with
+    Ts's own arithmetic: ``evaluate._bezier``'s path for ill-conditioned samples."""
+    u = _ev._exact_parameter(seg, t)
+    np.clip(u, 0.0, 1.0, out=u)
+    return u * (u * (u * seg[_ev._VA] + seg[_ev._VB]) + seg[_ev._VC]) + seg[_ev._VD]
+
+
 def fast_evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[float]
                        ) -> np.ndarray:
     """Values of every spline on one grid, ``(len(splines), len(times))``, as ``evaluate_many``.
 
     Builds (and caches) any missing table first.
     """
+    from recipe_editor.core import _fastkernel as kernel
+
     t = np.ascontiguousarray(np.asarray(times, dtype=float).ravel())
     n = len(splines)
-    out = np.empty((n, t.size, 1))
+    out = np.empty((n, t.size))
     if n == 0 or t.size == 0:
-        return out.reshape(n, t.size)
+        return out
     build_tables(splines)
-    lo, hi = float(np.min(t)), float(np.max(t))
-    if math.isnan(lo) or math.isnan(hi):
-        finite = t[np.isfinite(t)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
-    for i, spline in enumerate(splines):
-        if not spline.knots:
-            out[i] = np.nan
-            continue
-        table = _table(spline, lo, hi)
-        _ppoly.evaluate(table.c, table.x, t, 0, True, out[i])
-    res = out.reshape(n, t.size)
-    bad = np.isnan(res)
-    if bad.any():
-        rows, cols = np.nonzero(bad)
+    # Every spline with knots now has a table.
+    knotted = [i for i, s in enumerate(splines) if "fast_base" in s._cache]
+    bases = [splines[i]._cache["fast_base"] for i in knotted]
+    if len(knotted) < n:
+        out[:] = np.nan
+    if not bases:
+        return out
+    pack = _packed([splines[i] for i in knotted], bases)
+    res = out if len(bases) == n else np.empty((len(bases), t.size))
+    total = res.size
+    replay_at = np.empty(total, dtype=np.int64)
+    replay_seg = np.empty(total, dtype=np.int64)
+    replay_t = np.empty(total)
+    replay_offset = np.empty(total)
+    fallback_at = np.empty(total, dtype=np.int64)
+    n_replay, n_fallback = kernel.evaluate_tables(
+        t, pack.x, pack.coef, pack.piece_seg, pack.x_start, pack.info, pack.loops,
+        pack.seg_start, res, replay_at, replay_seg, replay_t, replay_offset, fallback_at)
+    flat = res.reshape(-1)
+    if n_replay:
+        flat[replay_at[:n_replay]] = _replay(
+            np.take(pack.seg, replay_seg[:n_replay], axis=1), replay_t[:n_replay]
+        ) + replay_offset[:n_replay]
+    if n_fallback:
+        at = fallback_at[:n_fallback]
+        rows, ks = np.divmod(at, t.size)
         which, sid = np.unique(rows, return_inverse=True)
-        subset = [splines[i] for i in which.tolist()]
-        res[rows, cols] = _ev._evaluate_packed(_ev._pack(subset), sid, t[cols], False)
-    return res
+        subset = [splines[knotted[i]] for i in which.tolist()]
+        flat[at] = _ev._evaluate_packed(_ev._pack(subset), sid, t[ks], False)
+    if res is not out:
+        out[knotted] = res
+    return out
 
 
 def fast_evaluate(spline: Spline, times: np.ndarray | float | Sequence[float]) -> np.ndarray:

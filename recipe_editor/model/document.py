@@ -165,6 +165,18 @@ def _patched(entry: _Entry, source: Avar, targets: Sequence[Target]) -> dict[Tar
     return out
 
 
+def _record_base(bases: dict[str, tuple[Spline, float, float, float]], t: Target,
+                 base: Spline, upstream: tuple[Spline, float, float, float] | None) -> None:
+    """Note that target ``t`` is ``scale * base(time - shift) + offset``; an unfiltered
+    target of a target composes the two transforms onto the upstream base."""
+    s, o, d = float(t.scale), float(t.offset), float(t.shift)
+    if upstream is not None:
+        b, s2, o2, d2 = upstream
+        bases[t.avar] = (b, s * s2, s * o2 + o, d + d2)
+    else:
+        bases[t.avar] = (base, s, o, d)
+
+
 def _clamp_time(knots: Sequence[Knot], i: int, t: float) -> float:
     lo = knots[i - 1].time + MIN_KNOT_GAP if i > 0 else -math.inf
     hi = knots[i + 1].time - MIN_KNOT_GAP if i + 1 < len(knots) else math.inf
@@ -372,8 +384,45 @@ class Document:
     def sample(self, avars: Sequence[str], times: np.ndarray | Sequence[float]) -> np.ndarray:
         """Current values of ``avars`` at ``times``: shape ``(len(avars), len(times))``."""
         t = np.asarray(times, dtype=float).reshape(-1)
+        return self._sample_curves(avars, [self.curve(a) for a in avars], t)
+
+    def display_sample(self, avars: Sequence[str],
+                       times: np.ndarray | Sequence[float]) -> np.ndarray:
+        """``sample(avars, times)`` for drawing: equal within ~1e-12 relative, much cheaper
+        right after an edit.
+
+        A target is read as ``scale * base(t - shift) + offset`` of the one curve its
+        ingredient transforms (the source or its filtered refit): an edit makes a new spline
+        for every target, but only the base's evaluation tables get built, once.
+        """
+        t = np.asarray(times, dtype=float).reshape(-1)
+        bases = self._eval.bases
+        by_base: dict[int, list[int]] = {}
+        for i, a in enumerate(avars):
+            mapping = bases.get(a)
+            if mapping is not None:
+                by_base.setdefault(id(mapping[0]), []).append(i)
+        if not by_base:
+            return self.sample(avars, t)
         out = np.empty((len(avars), t.size))
-        curves = [self.curve(a) for a in avars]
+        for group in by_base.values():
+            maps = [bases[avars[i]] for i in group]
+            # Targets with the same shift (mirrored fins) read the same base samples.
+            shifts, where = np.unique(np.array([m[3] for m in maps]), return_inverse=True)
+            grid = (t[None, :] - shifts[:, None]).reshape(-1)
+            values = evaluate_many([maps[0][0]], grid).reshape(shifts.size, t.size)
+            scale = np.array([m[1] for m in maps])[:, None]
+            offset = np.array([m[2] for m in maps])[:, None]
+            out[group] = values[where.reshape(-1)] * scale + offset
+        rest = [i for i, a in enumerate(avars) if a not in bases]
+        if rest:
+            out[rest] = self._sample_curves([avars[i] for i in rest],
+                                            [self.curve(avars[i]) for i in rest], t)
+        return out
+
+    @staticmethod
+    def _sample_curves(avars: Sequence[str], curves: Sequence[Avar], t: np.ndarray) -> np.ndarray:
+        out = np.empty((len(avars), t.size))
         rows = [i for i, c in enumerate(curves) if isinstance(c, Spline)]
         if rows:
             out[rows] = evaluate_many([curves[i] for i in rows], t)
@@ -761,6 +810,7 @@ class Document:
         old_cache = previous.cache if previous is not None and previous.timing == timing else {}
         cache: dict[tuple, _Entry] = {}
         applied: dict[str, Spline] = {}
+        bases: dict[str, tuple[Spline, float, float, float]] = {}
         recomputed: list[str] = []
         fresh_keys: set[tuple] = set()
         ingredients = recipe.ingredients
@@ -776,12 +826,16 @@ class Document:
                 ing.source, ing.filter, group.targets)
             entry = cache.get(key) or old_cache.get(key)
             patched = False
+            base: Spline | None = None
             if entry is not None and _same_curve(entry.source_curve, source):
                 known = entry.results
                 results = {t: known[t] for t in group.targets if t in known}
+                base = entry.base
             elif entry is not None and ing.filter is None:
                 results = _patched(entry, source, ing.targets)
                 patched = bool(results)
+                if patched:
+                    base = source  # type: ignore[assignment]  # _patched needs a Spline
             else:
                 results = {}
             missing = tuple(t for t in group.targets if t not in results)
@@ -793,13 +847,22 @@ class Document:
                 for t in sub.targets:
                     results[t] = fresh[t.avar]
                 fresh_keys.add(key)
+                # apply_ingredient just filtered (or fitted) this very source: a cache hit.
+                base = _engine.filtered_source(sub, source, shot)
+            if base is not None and not base.knot_count:
+                base = None  # an empty source: every target is a constant, not a transform
             for t in ing.targets:
                 applied[t.avar] = results[t]
+                if base is not None:
+                    _record_base(bases, t, base, bases.get(ing.source) if
+                                 ing.filter is None else None)
+                else:
+                    bases.pop(t.avar, None)
             if ing.filter is None and key in cache:
                 results = {**cache[key].results, **results}
-            cache[key] = _Entry(source, results)
+            cache[key] = _Entry(source, results, base)
         names = tuple(shot.avars) + tuple(a for a in applied if a not in shot.avars)
-        return _Evaluation(state, cache, applied, timing, tuple(recomputed), None, names)
+        return _Evaluation(state, cache, applied, timing, tuple(recomputed), None, names, bases)
 
     @staticmethod
     def _changed_avars(a: _Evaluation, b: _Evaluation) -> tuple[str, ...]:

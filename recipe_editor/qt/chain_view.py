@@ -397,7 +397,7 @@ class ChainView(QtWidgets.QWidget):
     def _values(self, times: np.ndarray) -> dict[str, np.ndarray]:
         if not self._names:
             return {}
-        sampled = np.asarray(self._doc.sample(self._names, times), dtype=float)
+        sampled = np.asarray(self._doc.display_sample(self._names, times), dtype=float)
         return {name: sampled[i] for i, name in enumerate(self._names)}
 
     def _world_over(self, times: np.ndarray) -> np.ndarray:

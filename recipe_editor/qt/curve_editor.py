@@ -127,6 +127,12 @@ class CurveEditor(QWidget):
         self._sources: list[str] = []
         self._targets: list[str] = []
         self._times = np.zeros(0)
+        # avar -> (the curve object drawn, its samples on ``_times``): a curve that comes back
+        # unchanged (a cancelled drag or spin reinstalls the very same splines) is redrawn
+        # from the very same samples, bit for bit, and costs no evaluation.
+        self._drawn: dict[str, tuple[Any, np.ndarray]] = {}
+        # What was drawn before the document's session (drag or spin) began, while one is on.
+        self._before_session: dict[str, tuple[Any, np.ndarray]] | None = None
         self._density = SAMPLES_PER_FRAME
 
         self.plot = _PlotWidget(self)
@@ -330,7 +336,7 @@ class CurveEditor(QWidget):
         lo, hi = -1.0, 1.0
         if shown:
             times = np.linspace(x0, x1, max(int((x1 - x0) * SAMPLES_PER_FRAME), 2))
-            ys = self.document.sample(shown, times)
+            ys = self.document.display_sample(shown, times)
             if np.isfinite(ys).any():
                 lo, hi = float(np.nanmin(ys)), float(np.nanmax(ys))
         if not hi > lo:
@@ -408,7 +414,7 @@ class CurveEditor(QWidget):
             self._add_curve(avar, theme.ramp_color(i, len(targets)), z=20)
 
         self._fill_legend(active_source)
-        self._times = self._sample_times()
+        self._set_times(self._sample_times())
         self._refresh_curves(list(self._curves))
         self._update_selection_items()
         self.knotSelectionChanged.emit()
@@ -506,27 +512,49 @@ class CurveEditor(QWidget):
         covered = self._times[0] <= x0 and self._times[-1] >= x1
         if covered and 0.6 * wanted <= self._density <= 1.7 * wanted:
             return
-        self._times = self._sample_times()
+        self._set_times(self._sample_times())
         self._refresh_curves(list(self._curves))
+
+    def _set_times(self, times: np.ndarray) -> None:
+        self._times = times
+        self._drawn.clear()
+        self._before_session = None
 
     def _refresh_curves(self, avars: list[str]) -> None:
         """Re-sample ``avars`` from the document and update their items in place."""
         if not avars:
             return
-        values = self.document.sample(avars, self._times)
-        for avar, row in zip(avars, values, strict=True):
+        doc = self.document
+        curves = {a: doc.curve(a) for a in avars}
+        rows: dict[str, np.ndarray] = {}
+        for avar in avars:
+            for known in (self._drawn, self._before_session or {}):
+                hit = known.get(avar)
+                if hit is not None and hit[0] is curves[avar]:
+                    rows[avar] = hit[1]
+                    break
+        todo = [a for a in avars if a not in rows]
+        if todo:
+            rows.update(zip(todo, doc.display_sample(todo, self._times), strict=True))
+        for avar in avars:
+            row = rows[avar]
+            self._drawn[avar] = (curves[avar], row)
             self._curves[avar].setData(self._times, row)
             knots = self._knots.get(avar)
             if knots is not None:
-                curve = self.document.curve(avar)
+                curve = curves[avar]
                 knots.setData(curve.times, curve.values)
 
     # ----------------------------------------------------------------- events
     def _on_event(self, event: Any) -> None:
         kind = event.kind
         if kind == "evaluated":
+            if event.phase == "changing" and self._before_session is None:
+                self._before_session = dict(self._drawn)
             shown = [a for a in event.avars if a in self._curves]
             self._refresh_curves(shown)
+            if event.phase != "changing":
+                self._before_session = None
             if self._selected is not None and self._selected[0] in event.avars:
                 self._validate_selection()
                 self._update_selection_items()

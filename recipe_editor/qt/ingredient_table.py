@@ -472,7 +472,7 @@ class IngredientTable(QWidget):
             cells = [c for c in cells if c[1] in avars]
         if not cells:
             return
-        values = doc.sample([a for _, a in cells], [float(doc.frame)])[:, 0]
+        values = doc.display_sample([a for _, a in cells], [float(doc.frame)])[:, 0]
         for (row, _), v in zip(cells, values, strict=True):
             text = f"{v:.2f}"
             if row.text(COL_VALUE) != text:

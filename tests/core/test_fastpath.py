@@ -64,10 +64,10 @@ def test_knot_times_give_the_knot_values_exactly():
             )
 
 
-def test_loops_far_beyond_the_unrolled_iterations_fall_back_to_the_exact_path():
+def test_loops_far_from_the_knots_match_the_exact_path():
     for mode in (ExtrapMode.LOOP_REPEAT, ExtrapMode.LOOP_RESET, ExtrapMode.LOOP_OSCILLATE):
         s = _looped(mode)
-        far = 7.0 * (fastpath.MAX_ITERATIONS + 5)
+        far = 7.0 * 1000
         t = np.concatenate([np.linspace(-far, far, 3001), 7.0 * np.arange(-70, 71)])
         _close(fastpath.fast_evaluate(s, t), evaluate(s, t))
 
@@ -81,13 +81,24 @@ def test_loop_seams_and_jumps_in_every_iteration_match_the_exact_path():
         _close(fastpath.fast_evaluate(s, t), evaluate(s, t))
 
 
-def test_growing_the_time_range_extends_the_unrolled_loops():
-    s = _looped(ExtrapMode.LOOP_REPEAT)
-    near = np.linspace(-3.0, 10.0, 200)
-    _close(fastpath.fast_evaluate(s, near), evaluate(s, near))
-    wide = np.linspace(-60.0, 80.0, 2000)
-    _close(fastpath.fast_evaluate(s, wide), evaluate(s, wide))
-    assert s._cache["fast_table"].lo <= -60.0 and s._cache["fast_table"].hi >= 80.0
+def test_unsorted_times_match_the_exact_path():
+    for mode in (ExtrapMode.LOOP_REPEAT, ExtrapMode.LOOP_OSCILLATE, ExtrapMode.HELD):
+        s = _looped(mode)
+        t = np.random.default_rng(7).uniform(-60.0, 80.0, 2000)
+        _close(fastpath.fast_evaluate(s, t), evaluate(s, t))
+
+
+def test_ill_conditioned_samples_replay_ts_arithmetic_like_the_exact_path():
+    # A vertical tangent in the middle: Ts's parameter is ill conditioned there.
+    knots = (
+        Knot(0.0, 0.0, post_tan_width=0.1, post_tan_slope=0.0),
+        Knot(1.0, 1.0, pre_tan_width=1.0, pre_tan_slope=0.0),
+    )
+    s = Spline(knots, Extrapolation(ExtrapMode.LOOP_REPEAT), Extrapolation(ExtrapMode.LOOP_REPEAT))
+    t = np.linspace(-3.0, 4.0, 7001)
+    fastpath.build_tables([s])
+    assert (s._cache["fast_base"].piece_seg >= 0).any()
+    _close(fastpath.fast_evaluate(s, t), evaluate(s, t))
 
 
 def test_nan_and_infinite_times_and_empty_splines():

@@ -106,7 +106,9 @@ def test_escape_or_right_click_cancels_a_drag(window, qtbot, how):
     QTest.mouseRelease(vp, LEFT, NOMOD, start + QPoint(40, -90))
 
     assert doc.curve(SOURCE).knots[i] == k0
-    assert np.array_equal(editor.curve_data(target)[1], curve_before)
+    # The same curves again (redrawn from fast tables: equal to 1e-11, not bit for bit).
+    np.testing.assert_allclose(editor.curve_data(target)[1], curve_before, rtol=1e-10,
+                               atol=1e-10)
     assert np.allclose(window.chain_view.joint_positions(), joints_before)
     assert not doc.can_undo
 
