@@ -9,6 +9,7 @@ step (targets it takes over are removed from the ingredients that drove them).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from PySide6.QtCore import Qt
@@ -78,7 +79,7 @@ class ExtractionDialog(QDialog):
         self.setObjectName("extractionDialog")
         self.document = document
         self.extraction: Extraction | None = None
-        shot = document.applied_shot()
+        shot = self.example_shot()
         names = list(shot.avars)
 
         self.source_list = QListWidget(self)
@@ -194,6 +195,18 @@ class ExtractionDialog(QDialog):
                    if self.target_list.item(r).checkState() == Qt.CheckState.Checked]
         return source, [t for t in targets if t != source]
 
+    def example_shot(self) -> Any:
+        """The animation to learn from: the shot's own avars (the example as it was made,
+        with the source edits made here), and the recipe's output only for avars the shot
+        does not have. Extracting from the recipe's own output would just give it back."""
+        doc = self.document
+        applied = doc.applied_shot()
+        own = doc.shot
+        avars = dict(own.avars)
+        for name, curve in applied.avars.items():
+            avars.setdefault(name, curve)
+        return replace(applied, avars=avars)
+
     def warning_text(self) -> str:
         """What the warnings box says (a refusal, the extraction's warnings, or none)."""
         return self.warnings.toPlainText()
@@ -210,7 +223,7 @@ class ExtractionDialog(QDialog):
         QGuiApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
         try:
             result = extract_ingredient(
-                self.document.applied_shot(), source, targets,
+                self.example_shot(), source, targets,
                 min_shift=self.min_shift.value() if self.min_on.isChecked() else None,
                 max_shift=self.max_shift.value() if self.max_on.isChecked() else None,
                 highpass=self.highpass.value() if self.highpass_on.isChecked() else None,
