@@ -93,18 +93,18 @@ def main() -> None:
     direct_s, lags = timed(lambda: direct_correlate(shot, "root.rz", targets, -half, half), 1)
     got = np.array([r.shift for r in ex.rows])
     assert np.all(np.abs(np.round(got) - lags) <= 1), "direct and FFT disagree"
-    print(f"window_frames +-{half}")
-    print(f"extract_200x10000_s {ours_s:.3f}")
-    print(f"direct_s {direct_s:.3f}")
-    print(f"speedup_vs_direct {direct_s / ours_s:.1f}")
-    print(f"max_shift_error_frames {np.max(np.abs(got - shifts)):.4f}")
+    print(f"window_frames: +-{half}")
+    print(f"extract_200x10000_s: {ours_s:.3f}")
+    print(f"direct_s: {direct_s:.3f}")
+    print(f"speedup_vs_direct: {direct_s / ours_s:.1f}")
+    print(f"max_shift_error_frames: {np.max(np.abs(got - shifts)):.4f}")
 
     default_s, _ = timed(lambda: extract_ingredient(shot, "root.rz", targets))
     cap = int(min(N_FRAMES * DEFAULT_WINDOW_FRACTION, DEFAULT_WINDOW_CAP_SECONDS * FPS))
     direct_d, _ = timed(lambda: direct_correlate(shot, "root.rz", targets, -cap, cap), 1)
-    print(f"default_window_frames +-{cap}")
-    print(f"extract_default_window_s {default_s:.3f}")
-    print(f"direct_default_window_s {direct_d:.3f}")
+    print(f"default_window_frames: +-{cap}")
+    print(f"extract_default_window_s: {default_s:.3f}")
+    print(f"direct_default_window_s: {direct_d:.3f}")
 
 
 if __name__ == "__main__":
