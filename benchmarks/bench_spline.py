@@ -3,7 +3,8 @@
 100 random splines of 12 knots (every interpolation, wide tangents, dual
 values, every extrapolation mode) on one grid of 2,000 times that reaches
 well outside the knots.  Prints ``ours_ms`` (fast tables cached on the
-splines, as in the editor after the first draw), ``ours_cold_ms`` (a first
+splines, and their concatenation kept for the last few lists of splines, as
+in the editor after the first draws), ``ours_cold_ms`` (a first
 evaluation of fresh splines: the exact path, its tables built inside the
 timing), ``fast_build_ms`` (fitting the fast tables of 100 fresh splines, paid
 once on their third evaluation), ``ts_loop_ms``, ``speedup_vs_ts``,

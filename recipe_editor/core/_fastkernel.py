@@ -6,18 +6,119 @@ second, so only the first fast evaluation pays for it.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
+from recipe_editor.core import evaluate as _ev
+
 # Codes of evaluate._REPEAT and evaluate._OSCILLATE (checked by fastpath).
 REPEAT, OSCILLATE = 1, 3
+_COEFF_EPSILON = 1e-10
+_CBRT2 = 1.2599210498948731648
+_SQR_CBRT2 = 1.5874010519681994748
+_X0, _X1, _X2, _X3 = _ev._X0, _ev._X1, _ev._X2, _ev._X3
+_VA, _VB, _VC, _VD = _ev._VA, _ev._VB, _ev._VC, _ev._VD
+
+
+# The functions below are evaluate._cbrt, _filter_zeroes, _cardano and
+# _monotonic_zero for one sample, operation for operation (numba fuses no
+# multiply-add unless told to), so they round as Ts does; tests check that
+# they agree with evaluate's bit for bit.  Cardano's three-root case calls
+# glibc's acos and cos, as Ts does (evaluate's long double acos differs from
+# glibc's in the last bit for about one input in 2,000).
+
+
+@numba.njit(cache=True, nogil=True)
+def _cbrt(x: float) -> float:
+    if x == 0 or not np.isfinite(x):
+        return x + x
+    xm, xe = math.frexp(abs(x))
+    u = 0.354895765043919860 + (
+        (1.50819193781584896 + ((-2.11499494167371287 + ((2.44693122563534430 + (
+            (-1.83469277483613086 + (0.784932344976639262 - 0.145263899385486377 * xm) * xm)
+            * xm)) * xm)) * xm)) * xm
+    )
+    t2 = u * u * u
+    # C's % and / truncate toward zero.
+    q = abs(xe) // 3
+    if xe < 0:
+        q = -q
+    r = xe - 3 * q
+    if r == -2:
+        factor = 1.0 / _SQR_CBRT2
+    elif r == -1:
+        factor = 1.0 / _CBRT2
+    elif r == 0:
+        factor = 1.0
+    elif r == 1:
+        factor = _CBRT2
+    else:
+        factor = _SQR_CBRT2
+    ym = u * (t2 + 2.0 * xm) / (2.0 * t2 + xm) * factor
+    return math.copysign(math.ldexp(ym, q), x)
+
+
+@numba.njit(cache=True, nogil=True)
+def _closer(result: float, c: float) -> float:
+    return c if abs(c - 0.5) < abs(result - 0.5) else result
+
+
+@numba.njit(cache=True, nogil=True)
+def ts_parameter(x0: float, x1: float, x2: float, x3: float, t: float) -> float:
+    """``evaluate._exact_parameter`` for one sample (NaN only for non-finite input)."""
+    p0 = x0 - t
+    p1 = x1 - t
+    p2 = x2 - t
+    p3 = x3 - t
+    a = -p0 + 3 * p1 - 3 * p2 + p3
+    b = 3 * p0 - 6 * p1 + 3 * p2
+    c = -3 * p0 + 3 * p1
+    d = p0
+    a_zero = abs(a) < _COEFF_EPSILON
+    b_zero = abs(b) < _COEFF_EPSILON
+    if a_zero and b_zero:
+        if abs(c) < _COEFF_EPSILON:
+            return 0.0
+        return -d / c
+    if a_zero:
+        discrim = math.sqrt(c * c - 4 * b * d) if c * c - 4 * b * d >= 0 else math.nan
+        return _closer((-c - discrim) / (2 * b), (-c + discrim) / (2 * b))
+    cb, cc, cd = b / a, c / a, d / a
+    p = (3 * cc - cb * cb) / 3
+    p3 = p / 3
+    p33 = p3 * p3 * p3
+    q = (2 * cb * cb * cb - 9 * cb * cc + 27 * cd) / 27
+    q2 = q / 2
+    discrim = q2 * q2 + p33
+    b3 = cb / 3
+    if discrim < 0:
+        r = math.sqrt(-p33)
+        tq = -q / (2 * r)
+        # np.clip's order: NaN stays NaN.
+        if tq < -1.0:
+            tq = -1.0
+        elif tq > 1.0:
+            tq = 1.0
+        phi = math.acos(tq)
+        t1 = 2 * _cbrt(r)
+        root1 = t1 * math.cos(phi / 3) - b3
+        root2 = t1 * math.cos((phi + 2 * math.pi) / 3) - b3
+        root3 = t1 * math.cos((phi + 4 * math.pi) / 3) - b3
+        return _closer(_closer(root1, root2), root3)
+    if discrim == 0:
+        u1 = -_cbrt(q2)
+        return _closer(2 * u1 - b3, -u1 - b3)
+    sd = math.sqrt(discrim)
+    return _cbrt(sd - q2) - _cbrt(sd + q2) - b3
 
 
 @numba.njit(cache=True, nogil=True)
 def evaluate_tables(
     t: np.ndarray, x: np.ndarray, coef: np.ndarray, piece_seg: np.ndarray,
     x_start: np.ndarray, info: np.ndarray, loops: np.ndarray, seg_start: np.ndarray,
-    out: np.ndarray,
+    seg: np.ndarray, out: np.ndarray,
     replay_at: np.ndarray, replay_seg: np.ndarray, replay_t: np.ndarray,
     replay_offset: np.ndarray, fallback_at: np.ndarray,
 ) -> tuple[int, int]:
@@ -111,20 +212,28 @@ def evaluate_tables(
                 n_fallback += 1
                 continue
             h = tt - left
-            # Estrin's scheme: a shorter chain of dependent operations than Horner's.
-            h2 = h * h
-            v = (coef[p, 0] + coef[p, 1] * h) + h2 * (coef[p, 2] + coef[p, 3] * h) + (h2 * h2) * (
-                (coef[p, 4] + coef[p, 5] * h) + h2 * (coef[p, 6] + coef[p, 7] * h))
-            if np.isnan(v):
-                if piece_seg[p] < 0 or tt == left:
-                    fallback_at[n_fallback] = row + k
-                    n_fallback += 1
-                else:
-                    replay_at[n_replay] = row + k
-                    replay_seg[n_replay] = seg_start[s] + piece_seg[p]
-                    replay_t[n_replay] = tt
-                    replay_offset[n_replay] = offset
-                    n_replay += 1
+            if not np.isnan(coef[p, 0]):
+                # Estrin's scheme: a shorter chain of dependent operations than Horner's.
+                h2 = h * h
+                v = (coef[p, 0] + coef[p, 1] * h) + h2 * (coef[p, 2] + coef[p, 3] * h) + (
+                    h2 * h2) * ((coef[p, 4] + coef[p, 5] * h) + h2 * (coef[p, 6] + coef[p, 7] * h))
+                out[s, k] = v + offset
                 continue
+            if piece_seg[p] < 0 or tt == left:
+                fallback_at[n_fallback] = row + k
+                n_fallback += 1
+                continue
+            col = seg_start[s] + piece_seg[p]
+            u = ts_parameter(seg[_X0, col], seg[_X1, col], seg[_X2, col], seg[_X3, col], tt)
+            if np.isnan(u):
+                replay_at[n_replay] = row + k
+                replay_seg[n_replay] = col
+                replay_t[n_replay] = tt
+                replay_offset[n_replay] = offset
+                n_replay += 1
+                continue
+            # Ts clamps the parameter into [0, 1].
+            u = min(max(u, 0.0), 1.0)
+            v = u * (u * (u * seg[_VA, col] + seg[_VB, col]) + seg[_VC, col]) + seg[_VD, col]
             out[s, k] = v + offset
     return n_replay, n_fallback

@@ -768,7 +768,7 @@ def evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[float]
 
     Once a spline has been drawn a few times over many samples, its values come from a
     cached piecewise-polynomial table (``core/fastpath.py``): equal to the exact path
-    within ~1e-11 * max(1, |value|), not bit for bit.  A spline being dragged is a new
+    within ~2e-10 * max(1, |value|), not bit for bit.  A spline being dragged is a new
     spline on every mouse move and never pays for building a table.
     """
     # Imported here: fastpath builds on this module.

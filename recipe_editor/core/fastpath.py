@@ -20,9 +20,9 @@ How the table is made, per spline:
 
 Looping times are mapped into the knot range with the exact evaluator's
 arithmetic, so they land exactly where Ts's do and no loop is unrolled.
-Samples on NaN pieces replay Ts's Bezier arithmetic in one numpy call for all
-splines; the few odd ones (non-finite times, a left-hand value at a knot, a
-mapped time a rounding error outside the knots) go to the exact evaluator.
+On NaN pieces the compiled loop replays Ts's Bezier arithmetic itself; the few
+odd samples (non-finite times, a left-hand value at a knot, a mapped time a
+rounding error outside the knots) go to the exact evaluator.
 The result agrees with ``pxr.Ts`` to the exact evaluator's accuracy plus the
 fit tolerance (``tests/core/test_ts_oracle.py`` checks it against Ts).  Only
 values take this path: derivatives stay exact.
@@ -375,7 +375,7 @@ def fast_evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[f
     fallback_at = np.empty(total, dtype=np.int64)
     n_replay, n_fallback = kernel.evaluate_tables(
         t, pack.x, pack.coef, pack.piece_seg, pack.x_start, pack.info, pack.loops,
-        pack.seg_start, res, replay_at, replay_seg, replay_t, replay_offset, fallback_at)
+        pack.seg_start, pack.seg, res, replay_at, replay_seg, replay_t, replay_offset, fallback_at)
     flat = res.reshape(-1)
     if n_replay:
         flat[replay_at[:n_replay]] = _replay(

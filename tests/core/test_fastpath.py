@@ -114,3 +114,56 @@ def test_output_shape_follows_the_times():
     s = MUSEUM["s_curve"]
     assert fastpath.fast_evaluate(s, np.zeros((2, 3))).shape == (2, 3)
     assert fastpath.fast_evaluate_many([s, s], np.arange(5.0)).shape == (2, 5)
+
+
+def test_the_compiled_cube_root_is_glibcs_bit_for_bit():
+    from recipe_editor.core import _fastkernel
+    from recipe_editor.core import evaluate as ev
+
+    rng = np.random.default_rng(3)
+    x = np.concatenate([
+        rng.normal(0.0, 1.0, 300) * 10.0 ** rng.integers(-300, 300, 300),
+        [0.0, -0.0, 5e-324, -5e-324, 1e-310, math.inf, -math.inf, 1.0, -8.0, 27.0],
+    ])
+    got = np.array([_fastkernel._cbrt(v) for v in x.tolist()])
+    with np.errstate(all="ignore"):  # numpy's pass over the infinities
+        ref = ev._cbrt(x)
+    np.testing.assert_array_equal(got.view(np.int64), ref.view(np.int64))
+    assert math.isnan(_fastkernel._cbrt(math.nan))
+
+
+def test_the_compiled_bezier_parameter_is_ts_arithmetic_bit_for_bit():
+    from recipe_editor.core import _fastkernel
+    from recipe_editor.core import evaluate as ev
+
+    rng = np.random.default_rng(4)
+    compared = same = 0
+    for spline in [*MUSEUM.values(), *(_random_wide(rng) for _ in range(20))]:
+        tab = ev._spline_tables(spline)
+        for i in range(1, int(tab["count"][0])):
+            if tab["code"][i] > ev._THREE_ROOTS:
+                continue
+            t = np.concatenate([np.linspace(tab["time"][i], tab["time"][i + 1], 60),
+                                rng.uniform(tab["time"][i], tab["time"][i + 1], 60)])
+            col = tab["seg"][:, i]
+            ref = ev._exact_parameter(np.repeat(col[:, None], t.size, axis=1), t)
+            got = np.array([_fastkernel.ts_parameter(col[ev._X0], col[ev._X1], col[ev._X2],
+                                                     col[ev._X3], v) for v in t.tolist()])
+            # glibc's acos (Cardano's three roots) and evaluate's long double one
+            # differ in the last bit now and then.
+            np.testing.assert_allclose(got, ref, rtol=0.0, atol=1e-13)
+            same += int(np.sum(got.view(np.int64) == ref.view(np.int64)))
+            compared += t.size
+    assert compared > 1000 and same >= 0.99 * compared
+
+
+def _random_wide(rng: np.random.Generator) -> Spline:
+    """Bezier knots with wide, often regressive tangents (near-vertical spots)."""
+    times = np.cumsum(rng.uniform(1.0, 6.0, 6))
+    knots = tuple(
+        Knot(float(t), float(rng.normal(0.0, 20.0)),
+             pre_tan_width=float(rng.uniform(0.3, 6.0)), pre_tan_slope=float(rng.normal(0, 3)),
+             post_tan_width=float(rng.uniform(0.3, 6.0)), post_tan_slope=float(rng.normal(0, 3)))
+        for t in times
+    )
+    return Spline(knots)
