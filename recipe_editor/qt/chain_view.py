@@ -530,7 +530,10 @@ class ChainView(QtWidgets.QWidget):
         self._image = QtGui.QImage(self._rgba.data, w, h, 4 * w,
                                    QtGui.QImage.Format.Format_RGBX8888)
         self._image.setDevicePixelRatio(ratio)
-        self.update()
+        # Shown at once (this runs from the render timer, never inside a paint): left for the
+        # next update it would be painted in the middle of the curve editor's next repaint, on
+        # the drag's input-to-pixels path.
+        self.repaint()
 
     def _check_gl(self) -> None:
         caps = str(self.plotter.ren_win.ReportCapabilities()).lower()

@@ -16,12 +16,13 @@ the document's ``"evaluated"`` events (in place, with ``setData``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt, QTimer, Signal
+from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QIcon, QKeyEvent, QMouseEvent, QPixmap
 from PySide6.QtWidgets import (
     QApplication,
@@ -82,6 +83,105 @@ class _PlotWidget(pg.PlotWidget):
         self.painted.emit()
 
 
+class _Curve(pg.PlotCurveItem):
+    """A curve item whose bounding rect is just its samples' extent.
+
+    pyqtgraph's pads it by the pen width in pixels (a device-transform lookup) after a NaN-safe
+    scan of both arrays: on a drag every target curve gets new samples on every move, and
+    those bounds were a sizeable part of each repaint.  The samples here are finite and the
+    pens one pixel wide and cosmetic, so the plain extent (never empty: a flat curve would be
+    culled) is enough.
+    """
+
+    def boundingRect(self) -> QRectF:
+        rect = self._boundingRect
+        if rect is None:
+            x, y = self.xData, self.yData
+            if x is None or y is None or len(x) == 0:
+                return QRectF()
+            x0, x1 = float(np.min(x)), float(np.max(x))
+            y0, y1 = float(np.min(y)), float(np.max(y))
+            if not all(map(math.isfinite, (x0, x1, y0, y1))):
+                return super().boundingRect()
+            pad_x = max(abs(x1 - x0), abs(x0), 1.0) * 1e-9
+            pad_y = max(abs(y1 - y0), abs(y0), 1.0) * 1e-9
+            rect = QRectF(x0 - pad_x, y0 - pad_y, x1 - x0 + 2 * pad_x, y1 - y0 + 2 * pad_y)
+            self._boundingRect = rect
+        return rect
+
+
+class _Markers(pg.GraphicsObject):
+    """Knot and handle markers: squares (``"s"``) or circles (``"o"``) of a fixed pixel size
+    at data points.
+
+    A ScatterPlotItem rebuilds a record per spot on every ``setData``; these move on every
+    drag event, so they are drawn straight from the two arrays instead.
+    """
+
+    def __init__(self, size: float, symbol: str, pen: Any, brush: Any) -> None:
+        super().__init__()
+        self._size = float(size)
+        self._symbol = symbol
+        self._pen = pen
+        self._brush = brush
+        self._x = np.zeros(0)
+        self._y = np.zeros(0)
+        self._rect: QRectF | None = None
+
+    def setData(self, x: Any, y: Any) -> None:
+        """Show markers at ``(x[i], y[i])``."""
+        self.prepareGeometryChange()
+        self._x = np.asarray(x, dtype=float).reshape(-1)
+        self._y = np.asarray(y, dtype=float).reshape(-1)
+        self._rect = None
+        self.update()
+
+    def getData(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._x.copy(), self._y.copy()
+
+    def viewTransformChanged(self) -> None:
+        # The pixel padding of the bounds depends on the zoom.
+        self.prepareGeometryChange()
+        self._rect = None
+
+    def boundingRect(self) -> QRectF:
+        if self._rect is None:
+            x, y = self._x, self._y
+            ok = np.isfinite(x) & np.isfinite(y)
+            if not ok.any():
+                self._rect = QRectF()
+                return self._rect
+            x, y = x[ok], y[ok]
+            px, py = self.pixelVectors()
+            # Half a marker and its pen, in data units, either side.
+            reach = 0.5 * self._size + 2.0
+            dx = reach * (px.length() if px is not None else 0.0)
+            dy = reach * (py.length() if py is not None else 0.0)
+            x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
+            self._rect = QRectF(x0 - dx, y0 - dy, x1 - x0 + 2 * dx, y1 - y0 + 2 * dy)
+        return self._rect
+
+    def paint(self, p: Any, *_: Any) -> None:
+        if not self._x.size:
+            return
+        tr = p.transform()
+        sx = tr.m11() * self._x + tr.m21() * self._y + tr.dx()
+        sy = tr.m12() * self._x + tr.m22() * self._y + tr.dy()
+        p.resetTransform()
+        p.setRenderHint(p.RenderHint.Antialiasing, self._symbol == "o")
+        p.setPen(self._pen)
+        p.setBrush(self._brush)
+        size, half = self._size, 0.5 * self._size
+        for cx, cy in zip(sx.tolist(), sy.tolist(), strict=True):
+            if not (math.isfinite(cx) and math.isfinite(cy)):
+                continue
+            r = QRectF(cx - half, cy - half, size, size)
+            if self._symbol == "o":
+                p.drawEllipse(r)
+            else:
+                p.drawRect(r)
+
+
 class _EscapeFilter(QObject):
     """Application-wide while a drag is on: Escape anywhere cancels it."""
 
@@ -122,7 +222,7 @@ class CurveEditor(QWidget):
         self._swallow_context_menu = False
         self._hidden: set[str] = set()
         self._curves: dict[str, pg.PlotCurveItem] = {}
-        self._knots: dict[str, pg.ScatterPlotItem] = {}
+        self._knots: dict[str, _Markers] = {}
         self._colors: dict[str, QColor] = {}
         self._sources: list[str] = []
         self._targets: list[str] = []
@@ -159,15 +259,13 @@ class CurveEditor(QWidget):
         )
         self.frame_cursor.setZValue(50)
         self.plot_item.addItem(self.frame_cursor, ignoreBounds=True)
-        self._selected_knot_item = pg.ScatterPlotItem(
-            size=9, symbol="s", pen=pg.mkPen(theme.ACCENT.lighter(140), width=1),
-            brush=pg.mkBrush(theme.ACCENT), pxMode=True)
+        self._selected_knot_item = _Markers(
+            9, "s", pg.mkPen(theme.ACCENT.lighter(140), width=1), pg.mkBrush(theme.ACCENT))
         self._selected_knot_item.setZValue(40)
         self._tangent_lines = pg.PlotCurveItem(pen=pg.mkPen(theme.TANGENT, width=1),
                                                connect="pairs", skipFiniteCheck=True)
-        self._tangent_ends = pg.ScatterPlotItem(
-            size=7, symbol="o", pen=pg.mkPen(theme.TANGENT, width=1),
-            brush=pg.mkBrush(theme.TANGENT.darker(150)), pxMode=True)
+        self._tangent_ends = _Markers(
+            7, "o", pg.mkPen(theme.TANGENT, width=1), pg.mkBrush(theme.TANGENT.darker(150)))
         for item, z in ((self._tangent_lines, 35), (self._tangent_ends, 36)):
             item.setZValue(z)
         for item in (self._selected_knot_item, self._tangent_lines, self._tangent_ends):
@@ -404,9 +502,8 @@ class CurveEditor(QWidget):
             color = theme.SOURCE_CURVE if active else theme.OTHER_SOURCE_CURVE
             self._add_curve(avar, color, z=30 if active else 10)
             if doc.is_editable(avar):
-                knots = pg.ScatterPlotItem(
-                    size=7 if active else 5, symbol="s",
-                    pen=pg.mkPen(color, width=1), brush=pg.mkBrush(theme.KNOT), pxMode=True)
+                knots = _Markers(7 if active else 5, "s", pg.mkPen(color, width=1),
+                                 pg.mkBrush(theme.KNOT))
                 knots.setZValue(31 if active else 11)
                 self.plot_item.addItem(knots)
                 self._knots[avar] = knots
@@ -420,8 +517,8 @@ class CurveEditor(QWidget):
         self.knotSelectionChanged.emit()
 
     def _add_curve(self, avar: str, color: QColor, z: float) -> None:
-        item = pg.PlotCurveItem(pen=pg.mkPen(color, width=1), antialias=False,
-                                skipFiniteCheck=True, name=avar)
+        item = _Curve(pen=pg.mkPen(color, width=1), antialias=False, skipFiniteCheck=True,
+                      name=avar)
         item.setZValue(z)
         item.setVisible(avar not in self._hidden)
         self.plot_item.addItem(item)

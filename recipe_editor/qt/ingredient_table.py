@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from PySide6.QtCore import QEvent, QPoint, Qt, QTimer, Signal
+from PySide6.QtCore import QEvent, QPoint, QRect, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QColor, QKeyEvent, QKeySequence, QPalette
 from PySide6.QtWidgets import (
     QAbstractItemView,
@@ -481,6 +481,11 @@ class IngredientTable(QWidget):
     def _flush_values(self) -> None:
         pending, self._pending_values = self._pending_values, set()
         self._refresh_values(pending)
+        # Painted now, off the next input event's repaint: only the "Value" column changed.
+        vp = self.tree.viewport()
+        header = self.tree.header()
+        x = header.sectionViewportPosition(COL_VALUE)
+        vp.repaint(QRect(x, 0, header.sectionSize(COL_VALUE), vp.height()))
 
     def _on_event(self, event: Any) -> None:
         kind = event.kind

@@ -43,6 +43,8 @@ LAYOUT_VERSION = 1
 DEFAULT_SIZE = (1600, 900)
 #: Seconds after the last edit before the crash-recovery copy is written.
 RECOVERY_DELAY_MS = 3000
+#: During a drag or spin the status bar labels update at most this often (ms).
+STATUS_INTERVAL_MS = 150
 
 
 def recipe_for_shot(shot: Shot, shot_path: str | os.PathLike[str] | None) -> Path | None:
@@ -125,11 +127,19 @@ class MainWindow(QMainWindow):
         self.ingredient_table.ingredientSelected.connect(self._on_ingredient_selected)
         self.ingredient_table.message.connect(self.show_message)
         self.curve_editor.ingredientRequested.connect(lambda i: self.ingredient_table.select(i))
-        self.curve_editor.knotSelectionChanged.connect(self._update_knot_label)
+        self.curve_editor.knotSelectionChanged.connect(self._on_knot_selection)
         self.curve_editor.message.connect(self.show_message)
         events = document.events
         callback = events.connect(self._on_event)
         self.destroyed.connect(lambda *_: events.disconnect(callback))
+
+        # Mid-drag the status bar follows at a few updates a second, painted at once, off the
+        # curve editor's repaint: every label change would repaint the whole bar.
+        self._status_pending: dict[str, str] = {}
+        self._status_timer = QTimer(self)
+        self._status_timer.setSingleShot(True)
+        self._status_timer.setInterval(STATUS_INTERVAL_MS)
+        self._status_timer.timeout.connect(self._flush_status)
 
         self._recovery_timer = QTimer(self)
         self._recovery_timer.setSingleShot(True)
@@ -286,7 +296,11 @@ class MainWindow(QMainWindow):
     def _on_event(self, event: Any) -> None:
         kind = event.kind
         if kind in ("evaluated", "structure"):
-            self.eval_label.setText(f"eval {event.elapsed_ms:.1f} ms")
+            text = f"eval {event.elapsed_ms:.1f} ms"
+            if event.phase == "changing":
+                self._defer_status("eval", text)
+            else:
+                self._set_status("eval", text)
             if event.phase != "changing":
                 self._update_undo_actions()
                 self._schedule_recovery()
@@ -297,7 +311,7 @@ class MainWindow(QMainWindow):
             self._update_undo_actions()
             self._schedule_recovery()
         elif kind == "document":
-            self.eval_label.setText(f"eval {event.elapsed_ms:.1f} ms")
+            self._set_status("eval", f"eval {event.elapsed_ms:.1f} ms")
             self._update_title()
             self._update_undo_actions()
             self._update_frame_label()
@@ -325,13 +339,43 @@ class MainWindow(QMainWindow):
     def _update_frame_label(self) -> None:
         self.frame_label.setText(f"frame {self.document.frame:g}")
 
-    def _update_knot_label(self) -> None:
+    def _knot_text(self) -> str:
         info = self.curve_editor.selected_knot_info()
         if info is None:
-            self.knot_label.setText("no knot selected")
+            return "no knot selected"
+        avar, i, t, v = info
+        return f"{avar} knot {i}: t {t:.2f}  v {v:.3f}"
+
+    def _update_knot_label(self) -> None:
+        self._set_status("knot", self._knot_text())
+
+    def _on_knot_selection(self) -> None:
+        if self.curve_editor.dragging:
+            self._defer_status("knot", self._knot_text())
         else:
-            avar, i, t, v = info
-            self.knot_label.setText(f"{avar} knot {i}: t {t:.2f}  v {v:.3f}")
+            self._update_knot_label()
+
+    def _status_label(self, key: str) -> QLabel:
+        return {"eval": self.eval_label, "knot": self.knot_label}[key]
+
+    def _set_status(self, key: str, text: str) -> None:
+        """Show ``text`` now (a deferred older text for the same label is dropped)."""
+        self._status_pending.pop(key, None)
+        if not self._status_pending:
+            self._status_timer.stop()
+        self._status_label(key).setText(text)
+
+    def _defer_status(self, key: str, text: str) -> None:
+        self._status_pending[key] = text
+        if not self._status_timer.isActive():
+            self._status_timer.start()
+
+    def _flush_status(self) -> None:
+        pending, self._status_pending = self._status_pending, {}
+        for key, text in pending.items():
+            self._status_label(key).setText(text)
+        if pending:
+            self.statusBar().repaint()
 
     def show_message(self, text: str) -> None:
         """A transient status-bar message."""
