@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.recipe_types import Recipe
 from recipe_editor.core.shot import Shot
+from recipe_editor.core.spline import Interp, Knot, Spline
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.qt.chain_view import ChainView
 from recipe_editor.qt.curve_editor import CurveEditor
@@ -242,6 +243,27 @@ class MainWindow(QMainWindow):
             else:
                 edit_menu.addAction(a)
 
+        # Like the Graph Editor's tangent buttons: they act on the selected knot, one undo
+        # step each. The keys follow Maya's: the interpolation of the segment after the knot.
+        key_menu = self.menuBar().addMenu("&Key")
+        self.interp_actions: dict[Interp, QAction] = {}
+        for label, interp, shortcut in (("&Curve Interpolation", Interp.CURVE, "Alt+1"),
+                                        ("&Linear Interpolation", Interp.LINEAR, "Alt+2"),
+                                        ("&Stepped (Held) Interpolation", Interp.HELD, "Alt+3")):
+            action = self._action(label, lambda m=interp: self.set_selected_interp(m),
+                                  key(shortcut), "Interpolation of the segment after the knot")
+            self.interp_actions[interp] = action
+            key_menu.addAction(action)
+        key_menu.addSeparator()
+        self.auto_tangents_action = self._action(
+            "&Auto-Ease Tangents", self.auto_ease_selected, key("Alt+4"),
+            "Tangents as OpenUSD's auto-ease gives them (Maya's auto ease)")
+        self.flat_tangents_action = self._action(
+            "&Flat Tangents", self.flatten_selected, key("Alt+5"),
+            "Zero slope on both sides of the knot")
+        key_menu.addAction(self.auto_tangents_action)
+        key_menu.addAction(self.flat_tangents_action)
+
         view_menu = self.menuBar().addMenu("&View")
         self.frame_all_action = self._action("&Frame All", self.curve_editor.frame_all, key("F"),
                                              "Fit the curve editor to every visible curve")
@@ -414,6 +436,47 @@ class MainWindow(QMainWindow):
             return
         self.commit_pending()
         self.curve_editor.delete_selected_knot()
+
+    def _selected_source_knot(self) -> tuple[str, int, Knot] | None:
+        selected = self.curve_editor.selected_knot()
+        if selected is None:
+            self.show_message("select a knot first")
+            return None
+        avar, i = selected
+        curve = self.document.curve(avar)
+        if not isinstance(curve, Spline) or not 0 <= i < curve.knot_count:
+            return None
+        return avar, i, curve.knots[i]
+
+    def _edit_selected_knot(self, label: str, change: Any) -> None:
+        found = self._selected_source_knot()
+        if found is None:
+            return
+        avar, i, knot = found
+        self.commit_pending()
+        try:
+            self.document.set_knot(avar, i, change(avar, i, knot))
+        except ValueError as exc:
+            self.show_message(f"{label}: {exc}")
+
+    def set_selected_interp(self, interp: Interp) -> None:
+        """Set the interpolation of the segment after the selected knot (one undo step)."""
+        self._edit_selected_knot("interpolation",
+                                 lambda avar, i, knot: knot.with_(next_interp=interp))
+
+    def auto_ease_selected(self) -> None:
+        """Give the selected knot Ts's auto-ease tangents (one undo step)."""
+        from recipe_editor.core.evaluate import auto_tangents
+
+        def change(avar: str, i: int, knot: Knot) -> Knot:
+            return auto_tangents(self.document.curve(avar).knots, i)
+
+        self._edit_selected_knot("auto-ease", change)
+
+    def flatten_selected(self) -> None:
+        """Zero both tangent slopes of the selected knot (one undo step)."""
+        self._edit_selected_knot("flat tangents", lambda avar, i, knot: knot.with_(
+            pre_tan_slope=0.0, post_tan_slope=0.0))
 
     def open_extraction_dialog(self) -> Any:
         """Show the extraction dialog (modal); returns it after it closes."""
