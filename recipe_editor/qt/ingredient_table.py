@@ -1,8 +1,14 @@
 """The ingredient table: every ingredient with its source and filter, and its targets below.
 
 An ingredient is a header row (name, source avar, filter on/off, type and
-cutoff); each target is a child row with spinners for scale, offset and shift,
-the fit extraction recorded, and the target's value at the current frame.
+cutoff); each target is a child row with scale, offset and shift, the fit extraction
+recorded, and the target's value at the current frame.
+
+Only one target row at a time carries real spin boxes (the current row, or the
+row last clicked, wheeled or asked for with ``spinner``); every other row shows
+its numbers as plain right-aligned text, so a repaint of the table does not
+paint dozens of idle spin boxes.  Clicking such a cell or turning the wheel over
+it opens that row's spin boxes and hands them the click or the wheel.
 
 Every spinner change goes to the document inside a ``begin_spin`` session, so
 the curves and the 3D view follow while the spinner spins and the whole spin
@@ -16,8 +22,18 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from PySide6.QtCore import QEvent, QPoint, QRect, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QColor, QKeyEvent, QKeySequence, QPalette
+from PySide6.QtCore import QEvent, QPoint, QRect, QSize, Qt, QTimer, Signal
+from PySide6.QtGui import (
+    QAction,
+    QColor,
+    QFontMetrics,
+    QKeyEvent,
+    QKeySequence,
+    QMouseEvent,
+    QPalette,
+    QResizeEvent,
+    QWheelEvent,
+)
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QApplication,
@@ -31,6 +47,7 @@ from PySide6.QtWidgets import (
     QMenu,
     QPushButton,
     QSizePolicy,
+    QStyle,
     QTreeWidget,
     QTreeWidgetItem,
     QVBoxLayout,
@@ -49,6 +66,9 @@ FIELD_SPIN = {
     "shift": (-1000.0, 1000.0, 0.25, 2, " f"),
 }
 _ROLE = Qt.ItemDataRole.UserRole
+_FIELD_COLUMNS = (("scale", COL_SCALE), ("offset", COL_OFFSET), ("shift", COL_SHIFT))
+_RIGHT = Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter
+_SPACE = " "
 _FILTER_TYPES = (("highpass", "high-pass"), ("lowpass", "low-pass"))
 
 
@@ -97,6 +117,22 @@ def _set_blocked(widget: Any, setter: Callable[[Any], Any], value: Any) -> None:
         setter(value)
     finally:
         widget.blockSignals(was)
+
+
+def _spin_text_margin(widget: QWidget) -> int:
+    """Pixels between a cell's right edge and the text of a spin box filling that cell."""
+    box = _spinner("scale", widget)
+    box.hide()
+    box.ensurePolished()
+    size = QSize(100, 22)
+    box.resize(size)
+    # A hidden widget defers its resize event, and only that event lays out the line edit.
+    QApplication.sendEvent(box, QResizeEvent(size, QSize()))
+    edit = box.lineEdit().geometry()
+    box.deleteLater()
+    # Measured: a frameless line edit draws right-aligned text about 5 px in from its edge
+    # (its 2 px margin plus room for the cursor).
+    return max(0, size.width() - (edit.x() + edit.width())) + 5
 
 
 class _IngredientHeader(QWidget):
@@ -168,7 +204,8 @@ class IngredientTable(QWidget):
         self._spin_widget: QWidget | None = None
         self._headers: list[_IngredientHeader] = []
         self._rows: list[list[QTreeWidgetItem]] = []
-        self._spinners: list[list[dict[str, Spinner]]] = []
+        self._open: tuple[int, int] | None = None
+        self._open_boxes: dict[str, Spinner] = {}
         self._top: list[QTreeWidgetItem] = []
         self._busy = 0
         self._selected_ingredient = -1
@@ -187,6 +224,13 @@ class IngredientTable(QWidget):
         self.tree.customContextMenuRequested.connect(self._context_menu)
         self.tree.currentItemChanged.connect(self._on_current_item)
         self.tree.installEventFilter(self)
+        self.tree.viewport().installEventFilter(self)
+        # Plain text cells end where the spin box text would (no jump when a row opens); a
+        # trailing pad keeps their painting in C++, a Python delegate cost ~0.4 ms a repaint.
+        pad = _spin_text_margin(self.tree) - self.tree.style().pixelMetric(
+            QStyle.PixelMetric.PM_FocusFrameHMargin, None, self.tree) - 1
+        space = max(0.5, QFontMetrics(self.tree.font()).horizontalAdvance(_SPACE * 16) / 16)
+        self._pad = _SPACE * max(0, round(pad / space))
         header = self.tree.header()
         header.setStretchLastSection(False)
         header.setSectionResizeMode(COL_AVAR, QHeaderView.ResizeMode.Stretch)
@@ -267,8 +311,10 @@ class IngredientTable(QWidget):
             self.tree.setCurrentItem(self._top[ingredient])
 
     def spinner(self, ingredient: int, target: int, field: str) -> Spinner:
-        """The spin box editing ``field`` (``"scale"``, ``"offset"`` or ``"shift"``) of a target."""
-        return self._spinners[ingredient][target][field]
+        """The spin box editing ``field`` (``"scale"``, ``"offset"`` or ``"shift"``) of a target;
+        opens that row's spin boxes (closing another row's) if they are not open."""
+        self._open_row(ingredient, target)
+        return self._open_boxes[field]
 
     def header_widgets(self, ingredient: int) -> _IngredientHeader:
         """The name / source / filter widgets of an ingredient row."""
@@ -345,7 +391,8 @@ class IngredientTable(QWidget):
                 # The focused row widget is about to go: hand focus to the tree first.
                 self.tree.setFocus(Qt.FocusReason.OtherFocusReason)
             self.tree.clear()
-            self._headers, self._rows, self._spinners, self._top = [], [], [], []
+            self._headers, self._rows, self._top = [], [], []
+            self._open, self._open_boxes = None, {}
             avars = list(doc.avar_names())
             for i, ing in enumerate(doc.recipe.ingredients):
                 top = QTreeWidgetItem(self.tree)
@@ -355,30 +402,20 @@ class IngredientTable(QWidget):
                 header.source.addItems(avars if ing.source in avars else [*avars, ing.source])
                 self._connect_header(i, header)
                 self.tree.setItemWidget(top, 0, header)
-                rows, spinners = [], []
+                rows = []
                 for j, tgt in enumerate(ing.targets):
                     row = QTreeWidgetItem(top)
                     row.setData(0, _ROLE, (i, j))
                     row.setText(COL_AVAR, tgt.avar)
                     row.setIcon(COL_AVAR, _dot(j, len(ing.targets)))
-                    row.setTextAlignment(COL_FIT, Qt.AlignmentFlag.AlignRight
-                                         | Qt.AlignmentFlag.AlignVCenter)
-                    row.setTextAlignment(COL_VALUE, Qt.AlignmentFlag.AlignRight
-                                         | Qt.AlignmentFlag.AlignVCenter)
-                    boxes = {}
-                    for field, col in (("scale", COL_SCALE), ("offset", COL_OFFSET),
-                                       ("shift", COL_SHIFT)):
-                        box = _spinner(field, self.tree)
-                        box.setToolTip(f"{tgt.avar} {field}")
-                        self._connect_spinner(i, j, field, box)
-                        self.tree.setItemWidget(row, col, box)
-                        boxes[field] = box
+                    for col in (COL_SCALE, COL_OFFSET, COL_SHIFT, COL_FIT, COL_VALUE):
+                        row.setTextAlignment(col, _RIGHT)
+                    for field, col in _FIELD_COLUMNS:
+                        row.setToolTip(col, f"{tgt.avar} {field}")
                     rows.append(row)
-                    spinners.append(boxes)
                 self._top.append(top)
                 self._headers.append(header)
                 self._rows.append(rows)
-                self._spinners.append(spinners)
                 top.setExpanded(True)
             self._refresh_fields(range(len(self._top)))
             self._shown_recipe = doc.recipe
@@ -387,7 +424,66 @@ class IngredientTable(QWidget):
             self._busy -= 1
         if keep[0] >= 0:
             self.select(min(keep[0], len(self._top) - 1), keep[1])
+        self._open_current()
         self._emit_selection()
+
+    def _open_row(self, i: int, j: int) -> None:
+        """Give target row ``(i, j)`` real spin boxes, taking them off the row that had them."""
+        if self._open == (i, j) or not (0 <= i < len(self._rows) and 0 <= j < len(self._rows[i])):
+            return
+        self._close_row()
+        tgt = self.document.recipe.ingredients[i].targets[j]
+        row = self._rows[i][j]
+        self._busy += 1
+        try:
+            for field, col in _FIELD_COLUMNS:
+                box = _spinner(field, self.tree)
+                box.setToolTip(f"{tgt.avar} {field}")
+                box.setValue(float(getattr(tgt, field)))
+                self._connect_spinner(i, j, field, box)
+                # The box paints the number itself; the text underneath would show through.
+                row.setText(col, "")
+                self.tree.setItemWidget(row, col, box)
+                self._open_boxes[field] = box
+        finally:
+            self._busy -= 1
+        self._open = (i, j)
+
+    def _close_row(self) -> None:
+        """Put the open row's spin boxes away (ending their session); it shows text again."""
+        if self._open is None:
+            return
+        i, j = self._open
+        boxes = self._open_boxes
+        self._open, self._open_boxes = None, {}
+        if self._spin_widget is not None and self._spin_widget in boxes.values():
+            self.commit_pending()
+        focus = QApplication.focusWidget()
+        if focus is not None and any(b is focus or b.isAncestorOf(focus) for b in boxes.values()):
+            self.tree.setFocus(Qt.FocusReason.OtherFocusReason)
+        row = self._rows[i][j]
+        for _, col in _FIELD_COLUMNS:
+            self.tree.removeItemWidget(row, col)
+        self._refresh_fields([i])
+
+    def _open_current(self) -> None:
+        i, j = self.selected()
+        if j >= 0:
+            self._open_row(i, j)
+
+    def _cell_box(self, pos: QPoint) -> tuple[int, int, str] | None:
+        """The target row and field under a viewport position, if it is a numeric cell."""
+        item = self.tree.itemAt(pos)
+        if item is None:
+            return None
+        i, j = item.data(0, _ROLE)
+        if j < 0:
+            return None
+        col = self.tree.header().logicalIndexAt(pos.x())
+        for field, c in _FIELD_COLUMNS:
+            if c == col:
+                return int(i), int(j), field
+        return None
 
     def _connect_header(self, i: int, h: _IngredientHeader) -> None:
         h.name.editingFinished.connect(lambda: self._rename(i, h.name))
@@ -408,6 +504,11 @@ class IngredientTable(QWidget):
         box.setProperty("target_index", j)
 
     def eventFilter(self, obj: Any, event: QEvent) -> bool:
+        if obj is self.tree.viewport():
+            return self._viewport_event(event)
+        if obj is self.tree and event.type() == QEvent.Type.KeyPress:
+            assert isinstance(event, QKeyEvent)
+            return self._type_into_row(event)
         if event.type() == QEvent.Type.ShortcutOverride:
             assert isinstance(event, QKeyEvent)
             # Space toggles a checkbox or types a space here; it must not reach the window's
@@ -422,6 +523,58 @@ class IngredientTable(QWidget):
             if i is not None:
                 self.select(int(i), -1 if j is None else int(j))
         return False
+
+    def _viewport_event(self, event: QEvent) -> bool:
+        """A click or wheel on a numeric cell without a spin box goes to a freshly opened one."""
+        kind = event.type()
+        if kind == QEvent.Type.MouseButtonPress:
+            assert isinstance(event, QMouseEvent)
+            if event.button() != Qt.MouseButton.LeftButton:
+                return False
+            cell = self._cell_box(event.position().toPoint())
+            if cell is None:
+                return False
+            i, j, field = cell
+            self.select(i, j)
+            self._open_row(i, j)
+            box = self._open_boxes[field]
+            box.setFocus(Qt.FocusReason.MouseFocusReason)
+            box.selectAll()
+            return True
+        if kind == QEvent.Type.Wheel:
+            assert isinstance(event, QWheelEvent)
+            cell = self._cell_box(event.position().toPoint())
+            if cell is None:
+                return False
+            i, j, field = cell
+            self._open_row(i, j)
+            box = self._open_boxes[field]
+            local = box.mapFrom(self.tree.viewport(), event.position())
+            QApplication.sendEvent(box, QWheelEvent(
+                local, event.globalPosition(), event.pixelDelta(), event.angleDelta(),
+                event.buttons(), event.modifiers(), event.phase(), event.inverted()))
+            return True
+        return False
+
+    def _type_into_row(self, event: QKeyEvent) -> bool:
+        """F2, or typing a number on a target row, edits that row's current number cell."""
+        i, j = self.selected()
+        typed = event.text()
+        starts = event.key() == Qt.Key.Key_F2 or (
+            bool(typed) and typed in "0123456789.-+"
+            and not event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier)
+        if j < 0 or not starts:
+            return False
+        col = self.tree.currentIndex().column()
+        field = next((f for f, c in _FIELD_COLUMNS if c == col), "scale")
+        self._open_row(i, j)
+        box = self._open_boxes[field]
+        box.setFocus(Qt.FocusReason.OtherFocusReason)
+        box.selectAll()
+        if event.key() != Qt.Key.Key_F2:
+            QApplication.sendEvent(box, QKeyEvent(event.type(), event.key(), event.modifiers(),
+                                                  typed))
+        return True
 
     # ------------------------------------------------------------- refreshing
     def _refresh_fields(self, ingredients: Any) -> None:
@@ -449,16 +602,20 @@ class IngredientTable(QWidget):
             h.filter_type.setEnabled(ing.filter is not None)
             h.cutoff.setEnabled(ing.filter is not None)
             for j, tgt in enumerate(ing.targets):
-                if j >= len(self._spinners[i]):
+                if j >= len(self._rows[i]):
                     break
-                boxes = self._spinners[i][j]
-                for field in ("scale", "offset", "shift"):
-                    box = boxes[field]
-                    value = float(getattr(tgt, field))
-                    if box.value() != value:
-                        _set_blocked(box, box.setValue, value)
-                fit = "—" if tgt.fit is None else f"{tgt.fit.r2:.3f}"
                 row = self._rows[i][j]
+                for field, col in _FIELD_COLUMNS:
+                    value = float(getattr(tgt, field))
+                    if self._open == (i, j):
+                        box = self._open_boxes[field]
+                        if box.value() != value:
+                            _set_blocked(box, box.setValue, value)
+                    else:
+                        text = _field_text(field, value) + self._pad
+                        if row.text(col) != text:
+                            row.setText(col, text)
+                fit = "—" if tgt.fit is None else f"{tgt.fit.r2:.3f}"
                 if row.text(COL_FIT) != fit:
                     row.setText(COL_FIT, fit)
                     if tgt.fit is not None:
@@ -607,6 +764,7 @@ class IngredientTable(QWidget):
     # -------------------------------------------------------------- selection
     def _on_current_item(self, *_: Any) -> None:
         if not self._busy:
+            self._open_current()
             self._emit_selection()
 
     def _emit_selection(self) -> None:
@@ -657,6 +815,12 @@ class IngredientTable(QWidget):
                            lambda: self.remove_ingredient(i))
         menu.addAction("Add ingredient", self.add_ingredient)
         menu.exec(self.tree.viewport().mapToGlobal(pos))
+
+
+def _field_text(field: str, value: float) -> str:
+    """``value`` as the field's spin box shows it (same decimals and suffix)."""
+    _, _, _, decimals, suffix = FIELD_SPIN[field]
+    return f"{value:.{decimals}f}{suffix}"
 
 
 def _dot(i: int, n: int) -> Any:

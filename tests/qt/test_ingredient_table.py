@@ -240,3 +240,92 @@ def test_renaming_an_ingredient_and_a_refused_rename(small, qtbot):
     assert [i.name for i in doc.recipe.ingredients] == ["swing", "ingredient2"]
     assert messages and "swing" in messages[-1]
     assert table.header_widgets(1).name.text() == "ingredient2"
+
+
+def _cell_center(table, ingredient: int, target: int, column: int) -> QPoint:
+    item = table.tree.topLevelItem(ingredient).child(target)
+    return table.tree.visualItemRect(item).center() + QPoint(
+        table.tree.header().sectionViewportPosition(column)
+        + table.tree.header().sectionSize(column) // 2
+        - table.tree.visualItemRect(item).center().x(), 0)
+
+
+def test_only_one_row_has_spin_boxes_and_the_others_show_the_numbers(window):
+    from recipe_editor.qt.ingredient_table import COL_SCALE, COL_SHIFT, Spinner
+
+    table, doc = window.ingredient_table, window.document
+    table.select(0, 1)
+    tree = table.tree
+    rows = [tree.topLevelItem(i).child(j) for i in range(tree.topLevelItemCount())
+            for j in range(tree.topLevelItem(i).childCount())]
+    with_boxes = [r for r in rows if isinstance(tree.itemWidget(r, COL_SCALE), Spinner)]
+    assert with_boxes == [tree.topLevelItem(0).child(1)]
+    assert tree.topLevelItem(0).child(1).text(COL_SCALE) == ""  # no text behind the box
+    other = table.tree.topLevelItem(0).child(3)
+    tgt = doc.recipe.ingredients[0].targets[3]
+    assert table.tree.itemWidget(other, COL_SCALE) is None
+    # The text ends in spaces that line it up with a spin box's text.
+    assert other.text(COL_SCALE).rstrip() == f"{tgt.scale:.3f}"
+    assert other.text(COL_SHIFT).rstrip() == f"{tgt.shift:.2f} f"
+    doc.set_target(0, 3, shift=-4.5)
+    assert other.text(COL_SHIFT).rstrip() == "-4.50 f"
+
+
+def test_clicking_a_number_opens_its_spinner_and_typing_is_one_undo_step(window, qtbot):
+    from recipe_editor.qt.ingredient_table import COL_OFFSET
+
+    table, doc = window.ingredient_table, window.document
+    table.select(0)
+    window.activateWindow()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window, timeout=3000)
+    QTest.mouseClick(table.tree.viewport(), LEFT, NOMOD, _cell_center(table, 0, 4, COL_OFFSET))
+    assert table.selected() == (0, 4)
+    box = table.tree.itemWidget(table.tree.topLevelItem(0).child(4), COL_OFFSET)
+    qtbot.waitUntil(lambda: box is not None and box.hasFocus(), timeout=2000)
+    QTest.keyClicks(box, "2.5")
+    assert doc.session is not None
+    QTest.keyClick(box, Qt.Key.Key_Return)
+    assert doc.recipe.ingredients[0].targets[4].offset == 2.5
+    assert doc.session is None
+    QTest.keyClick(box, Qt.Key.Key_Z, CTRL)
+    assert doc.recipe.ingredients[0].targets[4].offset == 0.0
+    assert not doc.can_undo
+
+
+def test_the_wheel_over_a_number_without_a_spinner_spins_it(window, qtbot):
+    from recipe_editor.qt.ingredient_table import COL_SHIFT
+
+    table, doc = window.ingredient_table, window.document
+    table.select(0, 0)
+    row = table.tree.topLevelItem(0).child(5)
+    assert table.tree.itemWidget(row, COL_SHIFT) is None
+    shift = doc.recipe.ingredients[0].targets[5].shift
+    vp = table.tree.viewport()
+    center = QPointF(_cell_center(table, 0, 5, COL_SHIFT))
+    for _ in range(2):
+        wheel = QWheelEvent(center, vp.mapToGlobal(center), QPoint(0, 0), QPoint(0, 120),
+                            Qt.MouseButton.NoButton, NOMOD, Qt.ScrollPhase.NoScrollPhase, False)
+        QApplication.sendEvent(vp, wheel)
+    assert doc.recipe.ingredients[0].targets[5].shift == pytest.approx(shift + 0.5)
+    assert table.tree.itemWidget(row, COL_SHIFT) is not None
+    table.commit_pending()
+    assert doc.undo_text == f"Set {doc.recipe.ingredients[0].targets[5].avar} shift"
+    doc.undo()
+    assert doc.recipe.ingredients[0].targets[5].shift == shift
+
+
+def test_typing_a_number_on_a_selected_row_edits_its_scale(window, qtbot):
+    table, doc = window.ingredient_table, window.document
+    table.select(0, 2)
+    window.activateWindow()
+    table.tree.setFocus()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window and table.tree.hasFocus(),
+                    timeout=3000)
+    QTest.keyClick(table.tree, Qt.Key.Key_1)
+    box = table.spinner(0, 2, "scale")
+    assert box.hasFocus()
+    # Real keys go to the focus widget, which is now the spinner.
+    QTest.keyClicks(QApplication.focusWidget(), ".25")
+    QTest.keyClick(box, Qt.Key.Key_Return)
+    assert doc.recipe.ingredients[0].targets[2].scale == 1.25
+    assert doc.undo_text == f"Set {doc.recipe.ingredients[0].targets[2].avar} scale"
