@@ -203,14 +203,20 @@ def test_add_and_remove_targets_and_ingredients_with_the_buttons(small, qtbot):
     assert not doc.can_undo
 
 
+def _focus_tree(window, qtbot) -> None:
+    """Give the table's tree the keyboard focus in the active window."""
+    tree = window.ingredient_table.tree
+    window.activateWindow()
+    tree.setFocus()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window and tree.hasFocus(),
+                    timeout=3000)
+
+
 def test_delete_in_the_table_removes_the_selected_target(window, qtbot):
     table, doc = window.ingredient_table, window.document
     avars = [t.avar for t in doc.recipe.ingredients[0].targets]
     table.select(0, 1)
-    window.activateWindow()
-    table.tree.setFocus()
-    qtbot.waitUntil(lambda: QApplication.activeWindow() is window and table.tree.hasFocus(),
-                    timeout=3000)
+    _focus_tree(window, qtbot)
     QTest.keyClick(table.tree, Qt.Key.Key_Delete)
     assert [t.avar for t in doc.recipe.ingredients[0].targets] == avars[:1] + avars[2:]
     assert doc.undo_text == f"Remove target {avars[1]}"
@@ -317,10 +323,7 @@ def test_the_wheel_over_a_number_without_a_spinner_spins_it(window, qtbot):
 def test_typing_a_number_on_a_selected_row_edits_its_scale(window, qtbot):
     table, doc = window.ingredient_table, window.document
     table.select(0, 2)
-    window.activateWindow()
-    table.tree.setFocus()
-    qtbot.waitUntil(lambda: QApplication.activeWindow() is window and table.tree.hasFocus(),
-                    timeout=3000)
+    _focus_tree(window, qtbot)
     QTest.keyClick(table.tree, Qt.Key.Key_1)
     box = table.spinner(0, 2, "scale")
     assert box.hasFocus()
