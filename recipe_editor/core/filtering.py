@@ -89,13 +89,26 @@ def fft_filter(
         return x.copy() if kind == "lowpass" else np.zeros(1)
     line = x[0] + (x[-1] - x[0]) * np.arange(n) / (n - 1)
     rest = x - line
-    pad = int(min(np.ceil(PREDICT_PERIODS * cutoff_period / dt), 4 * n))
+    pad = _fast_pad(n, int(min(np.ceil(PREDICT_PERIODS * cutoff_period / dt), 4 * n)))
     step = max(1, round(1.0 / dt))
     after = _predict(rest, pad, step)
     before = _predict(rest[::-1], pad, step)[::-1]
     padded = np.concatenate([before, rest, after])
     out = _filter_ends_safe(padded, kind, cutoff_period, order, dt)[before.size:before.size + n]
     return out + line if kind == "lowpass" else out
+
+
+def _fast_pad(n: int, pad: int) -> int:
+    """The smallest padding ``>= pad`` that makes the FFT of ``_filter_ends_safe`` (a cycle of
+    ``2 * (n + 2 * pad) - 2`` samples) a fast length: a large prime factor there costs
+    five times as much, on every edit of a filtered source."""
+    base = 2 * n - 2
+    length = base + 4 * pad
+    while True:
+        length = sfft.next_fast_len(length, real=True)
+        if (length - base) % 4 == 0:
+            return (length - base) // 4
+        length += 1
 
 
 def _filter_ends_safe(x: np.ndarray, kind: Literal["highpass", "lowpass"], cutoff_period: float,

@@ -6,9 +6,13 @@ event only marks the pose stale and arms one zero-delay single-shot timer, so a 
 of events during a knot drag costs one pose update and one render, and the render
 (10-50 ms on Mesa's software GL) runs after the curve editor has repainted.
 
-VTK (through a pyvista ``Plotter``) renders off screen into real OpenGL and the
-widget paints the pixels, so the main window stays a plain raster window; the mouse
-orbits, pans and zooms through a VTK interactor fed with the widget's mouse events.
+The scene lives in a pyvista ``Plotter`` in this process (the actors' points, the
+camera the mouse orbits, pans and zooms through a VTK interactor fed with the widget's
+mouse events) and the same scene is drawn off screen in the render process
+(``recipe_editor.render.server``): each render sends the frame's points and camera
+there and the widget paints the pixels that come back, one frame in flight at a time.
+Without that process (it failed, or ``RECIPE_EDITOR_3D_RENDER=inprocess``) the plotter
+here renders itself.  Either way the main window stays a plain raster window.
 """
 
 from __future__ import annotations
@@ -20,8 +24,6 @@ from typing import Any
 import numpy as np
 import pyvista as pv
 from PySide6 import QtCore, QtGui, QtWidgets
-from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
 from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTerrain
 from vtkmodules.vtkRenderingUI import vtkGenericRenderWindowInteractor
 
@@ -29,7 +31,9 @@ from recipe_editor.core.body import body_mesh
 from recipe_editor.core.rig import Rig, avar_names, forward_kinematics
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.rig_json import find_rig
+from recipe_editor.qt.render_link import shared_link
 from recipe_editor.qt.timeline import NEUTRAL_COLOR, chain_colors
+from recipe_editor.render import scene as sc
 
 #: Background gradient (bottom, top): the dark of the curve editor's plot, lifted a little.
 BACKGROUND = ("#1a1c20", "#2e323a")
@@ -48,7 +52,6 @@ _BUTTON_EVENTS = {
     QtCore.Qt.MouseButton.MiddleButton: ("MiddleButtonPressEvent", "MiddleButtonReleaseEvent"),
     QtCore.Qt.MouseButton.RightButton: ("RightButtonPressEvent", "RightButtonReleaseEvent"),
 }
-_SOFTWARE_GL = ("llvmpipe", "softpipe", "swrast", "software rasterizer", "swiftshader")
 
 
 def _hex_rgb(color: str) -> np.ndarray:
@@ -137,7 +140,6 @@ class ChainView(QtWidgets.QWidget):
         self._gl_checked = False
         #: True when the GL renderer is software (llvmpipe and the like): no multisampling.
         self.software_gl = True
-        self.plotter.set_background(BACKGROUND[0], top=BACKGROUND[1])
         self._iren = vtkGenericRenderWindowInteractor()
         self._iren.SetRenderWindow(self.plotter.ren_win)
         self._iren.SetInteractorStyle(vtkInteractorStyleTerrain())
@@ -145,17 +147,35 @@ class ChainView(QtWidgets.QWidget):
         # same coalesced render as document events.
         self._iren.EnableRenderOff()
         self._iren.Enable()
-        self._pixels = vtkUnsignedCharArray()
+        self._pixels = sc.Pixels()
         self._rgba = np.zeros((1, 1, 4), dtype=np.uint8)
         self._image = QtGui.QImage()
+        self._spec = sc.SceneSpec()
+        # The render process, when there is one: this view's id there, whether it has the
+        # current scene and colours, the frame memory, and the frame in flight.
+        self._link = shared_link()
+        self._view_id = self._link.register(self) if self._link is not None else 0
+        self._scene_sent = False
+        self._rgb_sent = False
+        self._buffer: Any = None
+        self._buffer_size = 0
+        self._seq = 0
+        self._in_flight = False
+        self._frame_waiting = False
         self.setAttribute(QtCore.Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.setFocusPolicy(QtCore.Qt.FocusPolicy.ClickFocus)
         self.setMinimumSize(200, 150)
         self.setToolTip("Drag to orbit, middle-drag to pan, right-drag or wheel to zoom")
         # A view deleted with its parent, never shut down, must still let go of its X
         # render window while the display exists (not at interpreter exit).
-        plotter, iren = self.plotter, self._iren
-        self.destroyed.connect(lambda *_: _release(plotter, iren))
+        plotter, iren, link, view_id = self.plotter, self._iren, self._link, self._view_id
+
+        def _gone(*_: Any) -> None:
+            if link is not None:
+                link.unregister(view_id)
+            _release(plotter, iren)
+
+        self.destroyed.connect(_gone)
 
         self._render_timer = QtCore.QTimer(self)
         self._render_timer.setSingleShot(True)
@@ -241,21 +261,22 @@ class ChainView(QtWidgets.QWidget):
 
     def _rebuild(self) -> None:
         """Build every actor for the document's rig and frame the camera on its motion."""
-        self.plotter.clear_actors()
-        self._meshes = {}
         self._world_cache = None
         self._rig = self._rig_for(self._doc)
         self._refresh_names()
         self._pose_stale = True
+        self._scene_sent = False
         if self._rig is None:
             self._positions = np.zeros((0, 3))
-            self._label = self._add_label()
-            self._label.SetInput(f"no rig for character {self._doc.shot.character!r}")
+            self._build(sc.SceneSpec(
+                label=f"no rig for character {self._doc.shot.character!r}",
+                label_color=LABEL_COLOR, background=BACKGROUND))
             self._schedule()
             return
         rig = self._rig
         world = self._world_at(float(self._doc.frame))
         positions = world[:, :3, 3]
+        meshes = []
 
         sphere = pv.Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         self._sphere_template = np.asarray(sphere.points, dtype=float)
@@ -269,40 +290,48 @@ class ChainView(QtWidgets.QWidget):
         faces = np.concatenate(
             [sphere_faces + np.array([0, per, per, per]) * j for j in range(n_joints)]
         ).ravel()
-        joints = pv.PolyData(self._sphere_points(positions), faces=faces)
-        joints.point_data["color"] = np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0)
-        self._meshes["joints"] = joints
-        self.plotter.add_mesh(
-            joints, scalars="color", rgb=True, smooth_shading=True, specular=0.4,
-            name="joints", reset_camera=False,
-        )
+        meshes.append(sc.MeshSpec(
+            "joints", self._sphere_points(positions), faces=faces,
+            rgb=np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0),
+            smooth_shading=True, specular=0.4))
 
         parents = rig.parents
         lines = np.array([[2, p, j] for j, p in enumerate(parents) if p >= 0], dtype=np.int64)
         if lines.size:
-            bones = pv.PolyData(positions.copy(), lines=lines.ravel())
-            self._meshes["bones"] = bones
-            self.plotter.add_mesh(
-                bones, color=BONE_COLOR, line_width=4, render_lines_as_tubes=True,
-                name="bones", reset_camera=False,
-            )
+            meshes.append(sc.MeshSpec("bones", positions.copy(), lines=lines.ravel(),
+                                      color=BONE_COLOR, line_width=4, tubes=True))
 
+        body_points = np.zeros((0, 3))
         if rig.body is not None or rig.fins:
             points, body_faces = body_mesh(rig, world)
-            body = pv.PolyData(np.asarray(points, dtype=float), faces=_vtk_faces(body_faces))
-            self._meshes["body"] = body
-            self._body_faces_size = body.faces.size
-            self.plotter.add_mesh(
-                body, color=BODY_COLOR, opacity=0.55, smooth_shading=True, specular=0.3,
-                name="body", reset_camera=False,
-            )
+            body_points = np.asarray(points, dtype=float)
+            meshes.append(sc.MeshSpec("body", body_points, faces=_vtk_faces(body_faces),
+                                      color=BODY_COLOR, opacity=0.55, smooth_shading=True,
+                                      specular=0.3))
 
         self._positions = positions.copy()
+        floor, camera = self._floor_and_camera(body_points)
+        meshes.append(floor)
+        self._build(sc.SceneSpec(meshes=meshes, label_color=LABEL_COLOR,
+                                 background=BACKGROUND))
         self._pose_stale = False
-        self._label = self._add_label()
         self._set_label()
-        self._add_floor_and_frame_camera()
+        position, focal, up, angle = camera
+        cam = self.plotter.camera
+        cam.focal_point = tuple(focal)
+        cam.position = tuple(position)
+        cam.up = tuple(up)
+        cam.view_angle = angle
+        self.plotter.renderer.ResetCameraClippingRange()
         self._schedule()
+
+    def _build(self, spec: sc.SceneSpec) -> None:
+        """Make ``spec`` the scene, here (and in the render process with the next frame)."""
+        self._spec = spec
+        built = sc.build(self.plotter, spec)
+        self._meshes = built.meshes
+        self._label = built.label
+        self._scene_sent = False
 
     def _sphere_points(self, positions: np.ndarray) -> np.ndarray:
         pts = self._sphere_template[None, :, :] * self._sphere_radii[:, None, None]
@@ -320,10 +349,13 @@ class ChainView(QtWidgets.QWidget):
              for j, c in zip(self._rig.joints, colors, strict=True)]
         )
         joints.point_data["color"].Modified()
+        self._rgb_sent = False
         self._pose_stale = True
 
-    def _add_floor_and_frame_camera(self) -> None:
-        """A grid under the chain's whole motion, and a three-quarter camera on it.
+    def _floor_and_camera(self, body_points: np.ndarray) -> tuple[sc.MeshSpec, tuple[
+            np.ndarray, np.ndarray, np.ndarray, float]]:
+        """A grid under the chain's whole motion, and a three-quarter camera on it
+        ``(position, focal point, view up, view angle)``.
 
         A character that stays in place is framed over its whole motion; one that
         travels more than its own size is framed on its body and followed (see ``follow``).
@@ -331,8 +363,7 @@ class ChainView(QtWidgets.QWidget):
         assert self._rig is not None
         up = UP.copy()
         motion = self._world_over(self._doc.shot.frames())[:, :, :3, 3]
-        pose = np.vstack([self._positions] + (
-            [np.asarray(self._meshes["body"].points)] if "body" in self._meshes else []))
+        pose = np.vstack([self._positions, body_points])
         pose_lo, pose_hi = pose.min(axis=0), pose.max(axis=0)
         # The body reaches past the joints by this much on each side.
         reach_lo = self._positions.min(axis=0) - pose_lo
@@ -368,10 +399,9 @@ class ChainView(QtWidgets.QWidget):
         pts[:, [a, b]] = ends
         pts[:, k] = floor_level
         n = len(pts) // 2
-        floor = pv.PolyData(pts, lines=np.column_stack(
-            [np.full(n, 2), 2 * np.arange(n), 2 * np.arange(n) + 1]).ravel())
-        self.plotter.add_mesh(floor, color=FLOOR_COLOR, line_width=1, opacity=0.6,
-                              name="floor", reset_camera=False, pickable=False)
+        floor = sc.MeshSpec("floor", pts, lines=np.column_stack(
+            [np.full(n, 2), 2 * np.arange(n), 2 * np.arange(n) + 1]).ravel(),
+            color=FLOOR_COLOR, line_width=1, opacity=0.6, pickable=False)
 
         # From the side the chain is long across, raised 35 degrees and a little to the
         # front: a swing in the floor plane and a lift out of it both read.
@@ -385,12 +415,7 @@ class ChainView(QtWidgets.QWidget):
         view_angle = 30.0
         # Tight enough that the chain reads at a glance; an extreme pose may touch the edge.
         distance = 0.36 * extent / math.tan(math.radians(view_angle / 2))
-        camera = self.plotter.camera
-        camera.focal_point = tuple(center)
-        camera.position = tuple(center + distance * direction)
-        camera.up = tuple(up)
-        camera.view_angle = view_angle
-        self.plotter.renderer.ResetCameraClippingRange()
+        return floor, (center + distance * direction, center, up, view_angle)
 
     # -- pose ----------------------------------------------------------------------
 
@@ -451,10 +476,6 @@ class ChainView(QtWidgets.QWidget):
         self._set_label()
         self.last_update_ms = (time.perf_counter() - t0) * 1000.0
 
-    def _add_label(self) -> Any:
-        return self.plotter.add_text("", position=(8, 6), font_size=6, color=LABEL_COLOR,
-                                     name="label", render=False)
-
     def _set_label(self) -> None:
         if self._label is not None and self._rig is not None:
             name = self._rig.character or self._rig.name
@@ -483,14 +504,19 @@ class ChainView(QtWidgets.QWidget):
     @property
     def scene_parts(self) -> tuple[str, ...]:
         """The actors built for this rig, among ``"joints"``, ``"bones"``, ``"body"``."""
-        return tuple(self._meshes)
+        return tuple(name for name in self._meshes if name != "floor")
 
     # -- rendering -----------------------------------------------------------------
 
     @property
     def render_pending(self) -> bool:
-        """True while a coalesced render is armed but has not run yet."""
-        return self._render_timer.isActive()
+        """True while a render is armed, in flight or waiting for the render process."""
+        return self._render_timer.isActive() or self._in_flight or self._frame_waiting
+
+    @property
+    def renders_in_process(self) -> bool:
+        """True when this view draws its frames itself rather than in the render process."""
+        return self._link is None
 
     def _schedule(self) -> None:
         """Mark the pose stale and arm the one zero-delay render, if it is not armed already."""
@@ -506,41 +532,105 @@ class ChainView(QtWidgets.QWidget):
         if not self.isVisible():
             # A hidden view renders when it is shown again.
             return
+        if self._link is not None:
+            self._send_frame()
+            return
         t0 = time.perf_counter()
-        self._render_now()
-        self.last_render_ms = (time.perf_counter() - t0) * 1000.0
-        self.render_count += 1
+        self._render_here()
+        self._frame_done((time.perf_counter() - t0) * 1000.0)
+
+    def _device_size(self) -> tuple[int, int, float]:
+        ratio = self.devicePixelRatioF()
+        return max(round(self.width() * ratio), 1), max(round(self.height() * ratio), 1), ratio
+
+    def _render_here(self) -> None:
+        """Render with this process's plotter and keep the pixels for painting."""
+        w, h, ratio = self._device_size()
+        rgba = self._pixels.render(self.plotter, w, h)
         if not self._gl_checked:
             self._gl_checked = True
-            self._check_gl()
+            self.software_gl = sc.software_gl(self.plotter)
+            if not self.software_gl:
+                self.plotter.ren_win.SetMultiSamples(4)
+                rgba = self._pixels.render(self.plotter, w, h)
+        self._show(np.ascontiguousarray(rgba), ratio)
 
-    def _render_now(self) -> None:
-        """Render off screen at the widget's pixel size and keep the pixels for painting."""
-        ratio = self.devicePixelRatioF()
-        w = max(round(self.width() * ratio), 1)
-        h = max(round(self.height() * ratio), 1)
+    def _send_frame(self) -> None:
+        """Hand the current frame to the render process (or note that one is owed)."""
+        link = self._link
+        assert link is not None
+        if self._in_flight or not link.ready:
+            # Sent when the frame in flight comes back, or when the process is up.
+            self._frame_waiting = True
+            return
+        self._frame_waiting = False
+        w, h, _ = self._device_size()
+        # The interactor here reads the window size to scale mouse moves to the camera.
         ren_win = self.plotter.ren_win
         if tuple(ren_win.GetSize()) != (w, h):
             ren_win.SetSize(w, h)
-        self.plotter.renderer.ResetCameraClippingRange()
-        ren_win.Render()
-        ren_win.GetRGBACharPixelData(0, 0, w - 1, h - 1, 0, self._pixels)
-        # VTK's rows run bottom-up.
-        self._rgba = np.ascontiguousarray(vtk_to_numpy(self._pixels).reshape(h, w, 4)[::-1])
+        if self._buffer is None or self._buffer_size < w * h * 4:
+            size = int(w * h * 4 * 1.25)
+            self._buffer = link.send_buffer(self._view_id, size)
+            if self._buffer is None:
+                return  # the link failed: _render_link_lost has rendered here instead
+            self._buffer_size = size
+        if not self._scene_sent:
+            if not link.send(("scene", self._view_id, self._spec)):
+                return
+            self._scene_sent = self._rgb_sent = True
+        frame = sc.FrameState(
+            points={name: np.asarray(mesh.points) for name, mesh in self._meshes.items()
+                    if name != "floor"},
+            camera=sc.camera_state(self.plotter),
+            label=self._label.GetInput() if self._label is not None else "",
+            size=(w, h))
+        if not self._rgb_sent and "joints" in self._meshes:
+            frame.rgb["joints"] = np.asarray(self._meshes["joints"].point_data["color"])
+        self._seq += 1
+        if link.send(("frame", self._view_id, self._seq, frame)):
+            self._rgb_sent = True
+            self._in_flight = True
+
+    def _frame_rendered(self, seq: int, w: int, h: int, ms: float, software: bool) -> None:
+        """The render process has drawn frame ``seq`` into this view's buffer."""
+        if seq != self._seq or self._closed:
+            return
+        self._in_flight = False
+        self.software_gl = bool(software)
+        ratio = self.devicePixelRatioF()
+        rgba = np.frombuffer(self._buffer, dtype=np.uint8, count=w * h * 4).reshape(h, w, 4)
+        self._show(rgba.copy(), ratio)
+        self._frame_done(ms)
+        if self._frame_waiting:
+            self._render_soon()
+
+    def _render_link_ready(self) -> None:
+        if self._frame_waiting and not self._closed:
+            self._render_soon()
+
+    def _render_link_lost(self) -> None:
+        """The render process is gone: draw here from now on."""
+        self._link = None
+        self._buffer = None
+        self._in_flight = self._frame_waiting = False
+        if not self._closed:
+            self._schedule()
+
+    def _show(self, rgba: np.ndarray, ratio: float) -> None:
+        h, w = rgba.shape[:2]
+        self._rgba = rgba
         self._image = QtGui.QImage(self._rgba.data, w, h, 4 * w,
                                    QtGui.QImage.Format.Format_RGBX8888)
         self._image.setDevicePixelRatio(ratio)
-        # Shown at once (this runs from the render timer, never inside a paint): left for the
-        # next update it would be painted in the middle of the curve editor's next repaint, on
-        # the drag's input-to-pixels path.
+        # Shown at once (this runs from the render timer or the render process's answer,
+        # never inside a paint): left for the next update it would be painted in the middle
+        # of the curve editor's next repaint, on the drag's input-to-pixels path.
         self.repaint()
 
-    def _check_gl(self) -> None:
-        caps = str(self.plotter.ren_win.ReportCapabilities()).lower()
-        self.software_gl = any(s in caps for s in _SOFTWARE_GL) or not caps
-        if not self.software_gl:
-            self.plotter.ren_win.SetMultiSamples(4)
-            self._schedule()
+    def _frame_done(self, ms: float) -> None:
+        self.last_render_ms = ms
+        self.render_count += 1
 
     def image(self) -> QtGui.QImage:
         """A copy of the last rendered frame."""
@@ -625,8 +715,12 @@ class ChainView(QtWidgets.QWidget):
             return
         self._closed = True
         self._render_timer.stop()
+        self._in_flight = self._frame_waiting = False
         if self._doc is not None:
             self._doc.events.disconnect(self._on_event)
+        if self._link is not None:
+            self._link.unregister(self._view_id)
+            self._link = None
         _release(self.plotter, self._iren)
 
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:

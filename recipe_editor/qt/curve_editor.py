@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QColor, QIcon, QKeyEvent, QMouseEvent, QPixmap
+from PySide6.QtGui import QColor, QIcon, QKeyEvent, QMouseEvent, QPixmap, QPolygonF
 from PySide6.QtWidgets import (
     QApplication,
     QHBoxLayout,
@@ -83,31 +83,92 @@ class _PlotWidget(pg.PlotWidget):
         self.painted.emit()
 
 
-class _Curve(pg.PlotCurveItem):
-    """A curve item whose bounding rect is just its samples' extent.
+class _Curve(pg.GraphicsObject):
+    """One curve's display samples, drawn as a single polyline in device pixels.
 
-    pyqtgraph's pads it by the pen width in pixels (a device-transform lookup) after a NaN-safe
-    scan of both arrays: on a drag every target curve gets new samples on every move, and
-    those bounds were a sizeable part of each repaint.  The samples here are finite and the
-    pens one pixel wide and cosmetic, so the plain extent (never empty: a flat curve would be
-    culled) is enough.
+    A drag gives every target curve new samples on every mouse move.  pyqtgraph's
+    PlotCurveItem answers each ``setData`` with data checks, bound scans and signals, and
+    each paint with a fresh QPainterPath that the painter then maps point by point; here the
+    samples are mapped to pixels with numpy straight into a reused QPolygonF, and the bounds
+    are the samples' plain extent (the pen is one cosmetic pixel: no padding to look up).
+    Samples that are not finite split the polyline (they are never drawn).
     """
 
+    def __init__(self, pen: Any) -> None:
+        super().__init__()
+        self._pen = pen
+        self._x = np.zeros(0)
+        self._y = np.zeros(0)
+        self._rect = QRectF()
+        self._poly = QPolygonF()
+        self._xy = np.zeros((0, 2))
+
+    def setData(self, x: Any, y: Any) -> None:
+        """Draw the polyline through ``(x[i], y[i])`` (the arrays are kept, not copied)."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        y = np.asarray(y, dtype=float).reshape(-1)
+        if x.shape != y.shape:
+            raise ValueError(f"curve samples differ in length: {x.size} times, {y.size} values")
+        rect = _extent(x, y)
+        if rect != self._rect:
+            self.prepareGeometryChange()
+            self._rect = rect
+        self._x, self._y = x, y
+        self.update()
+
+    def getData(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._x, self._y
+
+    def pen(self) -> Any:
+        return self._pen
+
     def boundingRect(self) -> QRectF:
-        rect = self._boundingRect
-        if rect is None:
-            x, y = self.xData, self.yData
-            if x is None or y is None or len(x) == 0:
-                return QRectF()
-            x0, x1 = float(np.min(x)), float(np.max(x))
-            y0, y1 = float(np.min(y)), float(np.max(y))
-            if not all(map(math.isfinite, (x0, x1, y0, y1))):
-                return super().boundingRect()
-            pad_x = max(abs(x1 - x0), abs(x0), 1.0) * 1e-9
-            pad_y = max(abs(y1 - y0), abs(y0), 1.0) * 1e-9
-            rect = QRectF(x0 - pad_x, y0 - pad_y, x1 - x0 + 2 * pad_x, y1 - y0 + 2 * pad_y)
-            self._boundingRect = rect
-        return rect
+        return self._rect
+
+    def paint(self, p: Any, *_: Any) -> None:
+        n = self._x.size
+        if n < 2:
+            return
+        if self._xy.shape[0] != n:
+            self._poly = pg.functions.create_qpolygonf(n)
+            self._xy = pg.functions.ndarray_from_qpolygonf(self._poly)
+        tr = p.transform()
+        sx, sy = self._xy[:, 0], self._xy[:, 1]
+        np.multiply(self._x, tr.m11(), out=sx)
+        sx += tr.m21() * self._y + tr.dx()
+        np.multiply(self._y, tr.m22(), out=sy)
+        sy += tr.m12() * self._x + tr.dy()
+        p.resetTransform()
+        p.setRenderHint(p.RenderHint.Antialiasing, False)
+        p.setPen(self._pen)
+        finite = np.isfinite(self._xy).all(axis=1)
+        if finite.all():
+            p.drawPolyline(self._poly)
+            return
+        # Rare (a curve the evaluator could not compute everywhere): draw each finite run.
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], finite.view(np.int8), [0]])))
+        for a, b in zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True):
+            if b - a >= 2:
+                p.drawPolyline(QPolygonF([QPointF(px, py) for px, py in
+                                          self._xy[a:b].tolist()]))
+
+
+def _extent(x: np.ndarray, y: np.ndarray) -> QRectF:
+    """The finite samples' bounding box, never empty (a flat curve would be culled)."""
+    if x.size == 0:
+        return QRectF()
+    x0, x1 = float(np.min(x)), float(np.max(x))
+    y0, y1 = float(np.min(y)), float(np.max(y))
+    if not all(map(math.isfinite, (x0, x1, y0, y1))):
+        ok = np.isfinite(x) & np.isfinite(y)
+        if not ok.any():
+            return QRectF()
+        x, y = x[ok], y[ok]
+        x0, x1 = float(np.min(x)), float(np.max(x))
+        y0, y1 = float(np.min(y)), float(np.max(y))
+    pad_x = max(abs(x1 - x0), abs(x0), 1.0) * 1e-9
+    pad_y = max(abs(y1 - y0), abs(y0), 1.0) * 1e-9
+    return QRectF(x0 - pad_x, y0 - pad_y, x1 - x0 + 2 * pad_x, y1 - y0 + 2 * pad_y)
 
 
 class _Markers(pg.GraphicsObject):
@@ -221,7 +282,7 @@ class CurveEditor(QWidget):
         self._press: _Press | None = None
         self._swallow_context_menu = False
         self._hidden: set[str] = set()
-        self._curves: dict[str, pg.PlotCurveItem] = {}
+        self._curves: dict[str, _Curve] = {}
         self._knots: dict[str, _Markers] = {}
         self._colors: dict[str, QColor] = {}
         self._sources: list[str] = []
@@ -517,8 +578,7 @@ class CurveEditor(QWidget):
         self.knotSelectionChanged.emit()
 
     def _add_curve(self, avar: str, color: QColor, z: float) -> None:
-        item = _Curve(pen=pg.mkPen(color, width=1), antialias=False, skipFiniteCheck=True,
-                      name=avar)
+        item = _Curve(pg.mkPen(color, width=1))
         item.setZValue(z)
         item.setVisible(avar not in self._hidden)
         self.plot_item.addItem(item)

@@ -356,3 +356,66 @@ def test_every_bundled_example_poses_its_rig(qtbot, name):
             assert set(widget.joint_colors()) == {NEUTRAL_COLOR}
     finally:
         widget.shutdown()
+
+
+def _lit_fraction(widget) -> float:
+    first = _pixels(widget)
+    return float((np.abs(first - first[2, 2]).sum(axis=-1) > 60).mean())
+
+
+def test_the_frames_are_drawn_in_the_render_process(view):
+    """By default the editor's process never runs the GL renderer itself."""
+    assert not view.renders_in_process
+    assert view.last_render_ms > 0.0
+    assert _lit_fraction(view) > 0.01
+
+
+def test_without_the_render_process_the_view_draws_itself(qtbot, monkeypatch):
+    from recipe_editor.qt import chain_view as cv
+
+    monkeypatch.setattr(cv, "shared_link", lambda: None)
+    doc = _document()
+    widget = ChainView(doc)
+    qtbot.addWidget(widget)
+    widget.resize(320, 240)
+    widget.show()
+    qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending)
+    try:
+        assert widget.renders_in_process
+        assert _lit_fraction(widget) > 0.01
+        before = widget.render_count
+        doc.set_frame(13.0)
+        _settle(qtbot, widget, before)
+        np.testing.assert_allclose(widget.scene_points("bones"), _expected_positions(doc),
+                                   atol=1e-12)
+    finally:
+        widget.shutdown()
+
+
+def test_the_view_carries_on_when_the_render_process_dies(qtbot, monkeypatch):
+    from recipe_editor.qt import chain_view as cv
+    from recipe_editor.qt.render_link import RenderLink
+
+    link = RenderLink()
+    monkeypatch.setattr(cv, "shared_link", lambda: link)
+    doc = _document()
+    widget = ChainView(doc)
+    qtbot.addWidget(widget)
+    widget.resize(320, 240)
+    widget.show()
+    try:
+        qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending,
+                        timeout=30000)
+        assert not widget.renders_in_process
+        link.client._proc.kill()
+        link.client._proc.wait()
+        before = widget.render_count
+        doc.set_frame(37.0)
+        _settle(qtbot, widget, before)
+        assert widget.renders_in_process and link.failed
+        assert _lit_fraction(widget) > 0.01
+        np.testing.assert_allclose(widget.joint_positions(), _expected_positions(doc),
+                                   atol=1e-12)
+    finally:
+        widget.shutdown()
+        link.close()
