@@ -1,1 +1,1 @@
-"""The only package that imports PySide6, pyqtgraph or pyvistaqt."""
+"""The only package that imports PySide6 or pyqtgraph (the editor's windows and widgets)."""

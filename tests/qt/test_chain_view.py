@@ -13,7 +13,7 @@ if os.environ.get("QT_QPA_PLATFORM") == "offscreen":
 if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
     pytest.skip("no display: the 3D view needs Xvfb (pytest-xvfb) with Mesa GL, or a desktop",
                 allow_module_level=True)
-pytest.importorskip("pyvistaqt", reason="the 3D view needs pyvistaqt")
+pytest.importorskip("pyvista", reason="the 3D view needs pyvista")
 
 import itertools
 
