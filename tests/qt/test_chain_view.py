@@ -370,15 +370,20 @@ def test_the_frames_are_drawn_in_the_render_process(view):
     assert _lit_fraction(view) > 0.01
 
 
+def _shown(qtbot, doc: Document) -> ChainView:
+    widget = ChainView(doc)
+    qtbot.addWidget(widget)
+    widget.resize(320, 240)
+    widget.show()
+    return widget
+
+
 def test_without_the_render_process_the_view_draws_itself(qtbot, monkeypatch):
     from recipe_editor.qt import chain_view as cv
 
     monkeypatch.setattr(cv, "shared_link", lambda: None)
     doc = _document()
-    widget = ChainView(doc)
-    qtbot.addWidget(widget)
-    widget.resize(320, 240)
-    widget.show()
+    widget = _shown(qtbot, doc)
     qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending)
     try:
         assert widget.renders_in_process
@@ -399,10 +404,7 @@ def test_the_view_carries_on_when_the_render_process_dies(qtbot, monkeypatch):
     link = RenderLink()
     monkeypatch.setattr(cv, "shared_link", lambda: link)
     doc = _document()
-    widget = ChainView(doc)
-    qtbot.addWidget(widget)
-    widget.resize(320, 240)
-    widget.show()
+    widget = _shown(qtbot, doc)
     try:
         qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending,
                         timeout=30000)
