@@ -31,7 +31,7 @@ from recipe_editor.core.body import body_mesh
 from recipe_editor.core.rig import Rig, avar_names, forward_kinematics
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.rig_json import find_rig
-from recipe_editor.qt.render_link import shared_link
+from recipe_editor.qt.render_link import FRAME_TIMEOUT_S, shared_link
 from recipe_editor.qt.timeline import NEUTRAL_COLOR, chain_colors
 from recipe_editor.render import scene as sc
 
@@ -176,6 +176,11 @@ class ChainView(QtWidgets.QWidget):
             _release(plotter, iren)
 
         self.destroyed.connect(_gone)
+
+        self._watchdog = QtCore.QTimer(self)
+        self._watchdog.setSingleShot(True)
+        self._watchdog.setInterval(int(FRAME_TIMEOUT_S * 1000))
+        self._watchdog.timeout.connect(self._frame_timed_out)
 
         self._render_timer = QtCore.QTimer(self)
         self._render_timer.setSingleShot(True)
@@ -591,11 +596,18 @@ class ChainView(QtWidgets.QWidget):
         if link.send(("frame", self._view_id, self._seq, frame)):
             self._rgb_sent = True
             self._in_flight = True
+            self._watchdog.start()
+
+    def _frame_timed_out(self) -> None:
+        if self._in_flight and self._link is not None:
+            self._link.fail(f"the render process did not answer a frame in "
+                            f"{FRAME_TIMEOUT_S:g} s")
 
     def _frame_rendered(self, seq: int, w: int, h: int, ms: float, software: bool) -> None:
         """The render process has drawn frame ``seq`` into this view's buffer."""
         if seq != self._seq or self._closed:
             return
+        self._watchdog.stop()
         self._in_flight = False
         self.software_gl = bool(software)
         ratio = self.devicePixelRatioF()
@@ -613,6 +625,7 @@ class ChainView(QtWidgets.QWidget):
         """The render process is gone: draw here from now on."""
         self._link = None
         self._buffer = None
+        self._watchdog.stop()
         self._in_flight = self._frame_waiting = False
         if not self._closed:
             self._schedule()
@@ -715,6 +728,7 @@ class ChainView(QtWidgets.QWidget):
             return
         self._closed = True
         self._render_timer.stop()
+        self._watchdog.stop()
         self._in_flight = self._frame_waiting = False
         if self._doc is not None:
             self._doc.events.disconnect(self._on_event)

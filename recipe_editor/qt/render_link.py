@@ -21,6 +21,8 @@ from recipe_editor.render.server import RenderClient, RenderError
 
 #: Seconds the render process may take to start (import VTK) before views give up on it.
 START_TIMEOUT_S = 30.0
+#: Seconds a frame may stay unanswered before the render process counts as hung.
+FRAME_TIMEOUT_S = 10.0
 #: Environment switch: ``process`` (the default) or ``inprocess``.
 MODE_VARIABLE = "RECIPE_EDITOR_3D_RENDER"
 
@@ -67,7 +69,7 @@ class RenderLink(QtCore.QObject):
         try:
             self.client.send(message)
         except RenderError as exc:
-            self._fail(str(exc))
+            self.fail(str(exc))
             return False
         return True
 
@@ -78,7 +80,7 @@ class RenderLink(QtCore.QObject):
         try:
             return self.client.send_buffer(view_id, size)
         except (RenderError, OSError) as exc:
-            self._fail(str(exc))
+            self.fail(str(exc))
             return None
 
     def close(self) -> None:
@@ -98,7 +100,7 @@ class RenderLink(QtCore.QObject):
         try:
             messages = self.client.receive()
         except RenderError as exc:
-            self._fail(str(exc))
+            self.fail(str(exc))
             return
         for msg in messages:
             if msg[0] == "ready":
@@ -120,9 +122,11 @@ class RenderLink(QtCore.QObject):
 
     def _start_timed_out(self) -> None:
         if not self.client.ready:
-            self._fail(f"the render process did not start within {START_TIMEOUT_S:g} s")
+            self.fail(f"the render process did not start within {START_TIMEOUT_S:g} s")
 
-    def _fail(self, reason: str) -> None:
+    def fail(self, reason: str) -> None:
+        """Give up on the process (stopping it): say why once, and let every view render
+        in this process."""
         if self.failed:
             return
         self.failed = True
@@ -147,7 +151,7 @@ def shared_link() -> RenderLink | None:
         return None
     try:
         _LINK = RenderLink()
-    except RenderError as exc:
+    except (RenderError, OSError, ValueError) as exc:
         print(f"recipe-editor: {exc}; drawing the 3D view in the editor's process",
               file=sys.stderr)
         return None

@@ -135,7 +135,7 @@ class RenderClient:
                 [sys.executable, "-m", "recipe_editor.render.server", str(theirs.fileno())],
                 pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL)
-        except OSError as exc:
+        except (OSError, ValueError) as exc:  # ValueError: no pass_fds on this platform
             ours.close()
             raise RenderError(f"cannot start the render process: {exc}") from exc
         finally:

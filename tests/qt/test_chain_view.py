@@ -421,3 +421,31 @@ def test_the_view_carries_on_when_the_render_process_dies(qtbot, monkeypatch):
     finally:
         widget.shutdown()
         link.close()
+
+
+def test_a_hung_render_process_is_given_up_on(qtbot, monkeypatch):
+    import signal
+
+    from recipe_editor.qt import chain_view as cv
+    from recipe_editor.qt.render_link import RenderLink
+
+    link = RenderLink()
+    monkeypatch.setattr(cv, "shared_link", lambda: link)
+    doc = _document()
+    widget = _shown(qtbot, doc)
+    widget._watchdog.setInterval(300)
+    try:
+        qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending,
+                        timeout=30000)
+        proc = link.client._proc
+        proc.send_signal(signal.SIGSTOP)
+        before = widget.render_count
+        doc.set_frame(25.0)
+        _settle(qtbot, widget, before)
+        assert widget.renders_in_process and link.failed
+        assert proc.poll() is not None  # stopped for good, not left behind
+        np.testing.assert_allclose(widget.joint_positions(), _expected_positions(doc),
+                                   atol=1e-12)
+    finally:
+        widget.shutdown()
+        link.close()
