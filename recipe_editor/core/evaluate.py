@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from recipe_editor.core.spline import INTERP_CODES, ExtrapMode, Interp, Knot, KnotColumns, Spline
+from recipe_editor.core.spline import ExtrapMode, Interp, Knot, Spline
 
 __all__ = [
     "auto_tangents",
@@ -67,70 +67,70 @@ _CHUNK = 1 << 15
 # Per-spline tables
 
 
-def _deregress_keep_ratio(w1: np.ndarray, w2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Normalised tangent widths after Ts's Keep Ratio de-regression, per segment.
+def _deregress_keep_ratio(w1: float, w2: float) -> tuple[float, float]:
+    """Normalised tangent widths after Ts's Keep Ratio de-regression.
 
-    Mirrors ``_AreTanWidthsRegressive`` and ``_AdjustWithKeepRatio`` (operation for operation,
-    so every width rounds as Ts's does).
+    Mirrors ``_AreTanWidthsRegressive`` and ``_AdjustWithKeepRatio``.
     """
-    a1, a2 = w1.copy(), w2.copy()
-    with np.errstate(all="ignore"):
-        p1 = w1 + _READ_PADDING
-        p2 = w2 + _READ_PADDING
-        regressive = ~((w1 <= _CONTAINED_MAX) & (w2 <= _CONTAINED_MAX)) & (
-            (p1 * p1) + (p2 * p2) - 2 * (p1 + p2) + (p1 * p2) + 1 > 0.0)
-    short1 = regressive & (w1 < _READ_PADDING)
-    short2 = regressive & ~short1 & (w2 < _READ_PADDING)
-    a2[short1] = _CONTAINED_MAX - _WRITE_PADDING
-    a1[short2] = _CONTAINED_MAX - _WRITE_PADDING
-    both = np.flatnonzero(regressive & ~short1 & ~short2)
-    if both.size:
-        ratio = w1[both] / w2[both]
-        adjusted_opposite = (np.sqrt(ratio) + ratio + 1) / (ratio * ratio + ratio + 1)
-        a1[both] = ratio * adjusted_opposite - _WRITE_PADDING
-        a2[both] = adjusted_opposite - _WRITE_PADDING
-    return a1, a2
+    if w1 <= _CONTAINED_MAX and w2 <= _CONTAINED_MAX:
+        return w1, w2
+    p1 = w1 + _READ_PADDING
+    p2 = w2 + _READ_PADDING
+    if not (p1 * p1) + (p2 * p2) - 2 * (p1 + p2) + (p1 * p2) + 1 > 0.0:
+        return w1, w2
+    if w1 < _READ_PADDING:
+        return w1, _CONTAINED_MAX - _WRITE_PADDING
+    if w2 < _READ_PADDING:
+        return _CONTAINED_MAX - _WRITE_PADDING, w2
+    ratio = w1 / w2
+    adjusted_opposite = (math.sqrt(ratio) + ratio + 1) / (ratio * ratio + ratio + 1)
+    return ratio * adjusted_opposite - _WRITE_PADDING, adjusted_opposite - _WRITE_PADDING
+
+
+def _segment_slope(begin: Knot, end: Knot) -> float:
+    return (end.left_value - begin.value) / (end.time - begin.time)
 
 
 def _extrap_slope(spline: Spline, pre: bool) -> float:
     """Ts ``_GetExtrapolationSlope`` for one side (loop modes give 0, as in Ts)."""
     extrap = spline.pre_extrap if pre else spline.post_extrap
-    c = spline.columns
+    knots = spline.knots
     if extrap.mode == ExtrapMode.HELD:
         return 0.0
     if extrap.mode == ExtrapMode.SLOPED:
         return float(extrap.slope)
-    n = len(c)
-    if n < 2 or extrap.mode != ExtrapMode.LINEAR:
+    if len(knots) < 2 or extrap.mode != ExtrapMode.LINEAR:
         return 0.0
-    # The end knot and its neighbour; the segment between them is ``seg`` (its first knot).
-    end, adjacent, seg = (0, 1, 0) if pre else (n - 1, n - 2, n - 2)
-    if bool(c.dual[end]) or int(c.interp[seg]) == _HELD_CODE:
+    if pre:
+        end, adjacent = knots[0], knots[1]
+        if end.is_dual_valued or end.next_interp == Interp.HELD:
+            return 0.0
+        if end.next_interp == Interp.LINEAR:
+            return _segment_slope(end, adjacent)
+        return float(end.post_tan_slope)
+    end, adjacent = knots[-1], knots[-2]
+    if end.is_dual_valued or adjacent.next_interp == Interp.HELD:
         return 0.0
-    if int(c.interp[seg]) == _LINEAR_CODE:
-        a, b = (end, adjacent) if pre else (adjacent, end)
-        return (float(c.pre_value[b]) - float(c.value[a])) / (float(c.time[b]) - float(c.time[a]))
-    return float(c.post_tan_slope[end] if pre else c.pre_tan_slope[end])
+    if adjacent.next_interp == Interp.LINEAR:
+        return _segment_slope(adjacent, end)
+    return float(end.pre_tan_slope)
 
 
-def _min_slope(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+def _min_slope(a: float, b: float, c: float) -> float:
     """Smallest value of the time function's slope 3a u^2 + 2b u + c on [0, 1]."""
-    out = np.minimum(c, 3 * a + 2 * b + c)
-    inner = np.flatnonzero(a != 0)
-    if inner.size:
-        ai, bi, ci = a[inner], b[inner], c[inner]
-        vertex = -bi / (3 * ai)
-        turns = (vertex > 0) & (vertex < 1)
-        out[inner[turns]] = np.minimum(out[inner[turns]],
-                                       ci[turns] - bi[turns] * bi[turns] / (3 * ai[turns]))
-    return out
+    candidates = [c, 3 * a + 2 * b + c]
+    if a != 0:
+        vertex = -b / (3 * a)
+        if 0 < vertex < 1:
+            candidates.append(c - b * b / (3 * a))
+    return min(candidates)
 
 
 def _classify(
-    x0: np.ndarray, x1: np.ndarray, x2: np.ndarray, x3: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """How to find each Bezier segment's parameter quickly, its constants (rows FA..FD),
-    and whether each sample must still be checked for ill conditioning.
+    x0: float, x1: float, x2: float, x3: float
+) -> tuple[int, tuple[float, float, float, float], bool]:
+    """How to find a Bezier segment's parameter quickly, its constants, and whether
+    each sample must still be checked for ill conditioning.
 
     Ts builds the time cubic from control times offset by the sample time, so
     its coefficients carry rounding noise of a few ulps of the times.  A fast
@@ -138,60 +138,42 @@ def _classify(
     Cardano formula works with moderate numbers (so Ts itself is accurate and
     any accurate method agrees with it); everything else takes Ts's path.
     """
-    m = x0.size
-    kind = np.full(m, _EXACT, dtype=np.intp)
-    consts = np.zeros((4, m))
     # Offsets from the segment start are exact (Sterbenz), as Ts's offsets from
     # the sample time are, so these coefficients are as accurate as Ts's.
     p1, p2, dt = x1 - x0, x2 - x0, x3 - x0
     ta = 3 * p1 - 3 * p2 + dt
     tb = -6 * p1 + 3 * p2
     tc = 3 * p1
-    noise = 64 * _EPS * np.maximum.reduce([np.abs(x0), np.abs(x1), np.abs(x2), np.abs(x3),
-                                           np.ones(m)])
-    a_zero = np.abs(ta) + noise < _COEFF_EPSILON
-    b_zero = np.abs(tb) + noise < _COEFF_EPSILON
+    noise = 64 * _EPS * max(abs(x0), abs(x1), abs(x2), abs(x3), 1.0)
+    a_zero = abs(ta) + noise < _COEFF_EPSILON
+    b_zero = abs(tb) + noise < _COEFF_EPSILON
     # Below twice the per-sample threshold some samples may need Ts's path.
     risky = _min_slope(ta, tb, tc) < 2 * _WELL_CONDITIONED * dt
-
-    lintime = a_zero & b_zero & (np.abs(tc) >= _WELL_CONDITIONED * dt)
-    kind[lintime] = _LINTIME
-    consts[0, lintime] = tc[lintime]
-    quad = a_zero & ~b_zero & (np.abs(tb) - noise >= _COEFF_EPSILON) & (
-        np.abs(tb) >= 0.1 * dt) & (np.abs(tc) <= 100 * np.abs(tb))
-    kind[quad] = _QUAD
-    consts[0, quad], consts[1, quad] = tb[quad], tc[quad]
-
-    cubic = np.flatnonzero(~a_zero & (np.abs(ta) - noise >= _COEFF_EPSILON))
-    if cubic.size:
+    if a_zero and b_zero:
+        if abs(tc) >= _WELL_CONDITIONED * dt:
+            return _LINTIME, (tc, 0.0, 0.0, 0.0), risky
+    elif a_zero:
+        if abs(tb) - noise >= _COEFF_EPSILON and abs(tb) >= 0.1 * dt and abs(tc) <= 100 * abs(tb):
+            return _QUAD, (tb, tc, 0.0, 0.0), risky
+    elif abs(ta) - noise >= _COEFF_EPSILON:
         # Ts's Cardano works with b/a and c/a; bounded, its rounding is ~eps * |b/a|.
-        a_, d_ = ta[cubic], dt[cubic]
-        bn, cn = tb[cubic] / a_, tc[cubic] / a_
-        keep = (np.abs(bn) <= 100) & (np.abs(cn) <= 100)
-        cubic, a_, d_, bn, cn = cubic[keep], a_[keep], d_[keep], bn[keep], cn[keep]
-        p3 = ((3 * cn - bn * bn) / 3) / 3
-        p33 = p3 * p3 * p3
-        q0 = (2 * bn * bn * bn - 9 * bn * cn) / 54
-        h = 1 / (2 * a_)
-        one = a_ > 0
-        if one.any():
-            at, q, hh, d = cubic[one], q0[one], h[one], d_[one]
-            # q2 is affine in the sample time; its largest square is at an end.
-            q2_max = np.maximum(q * q, (q - d * hh) * (q - d * hh))
-            risky[at] |= ~(p33[one] >= 2e-3 * q2_max)
-            kind[at] = _ONE_ROOT
-            consts[:, at] = (q, hh, p33[one], bn[one] / 3)
-        three = ~one & (p33 < 0)
-        if three.any():
-            at, d = cubic[three], d_[three]
-            r = np.sqrt(-p33[three])
-            fa, fb = -q0[three] / r, -h[three] / r
-            risky[at] |= ~(np.maximum(np.abs(fa), np.abs(fa - d * fb)) <= 1 - 2e-4)
-            kind[at] = _THREE_ROOTS
-            # math.cbrt, not numpy's: the value Ts's own cube root rounds to.
-            consts[:, at] = (fa, fb, [2 * math.cbrt(v) for v in r.tolist()], bn[three] / 3)
-    risky[kind == _EXACT] = True
-    return kind, consts, risky
+        bn, cn = tb / ta, tc / ta
+        if abs(bn) <= 100 and abs(cn) <= 100:
+            p3 = ((3 * cn - bn * bn) / 3) / 3
+            p33 = p3 * p3 * p3
+            q0 = (2 * bn * bn * bn - 9 * bn * cn) / 54
+            h = 1 / (2 * ta)
+            if ta > 0:
+                # q2 is affine in the sample time; its largest square is at an end.
+                q2_max = max(q0 * q0, (q0 - dt * h) ** 2)
+                risky = risky or not p33 >= 2e-3 * q2_max
+                return _ONE_ROOT, (q0, h, p33, bn / 3), risky
+            if p33 < 0:
+                r = math.sqrt(-p33)
+                fa, fb = -q0 / r, -h / r
+                risky = risky or not max(abs(fa), abs(fa - dt * fb)) <= 1 - 2e-4
+                return _THREE_ROOTS, (fa, fb, 2 * math.cbrt(r), bn / 3), risky
+    return _EXACT, (0.0, 0.0, 0.0, 0.0), True
 
 
 _KNOT_KEYS = (
@@ -201,7 +183,6 @@ _KNOT_KEYS = (
 # Rows of the per-segment table, gathered together (one gather beats many).
 _X0, _FA, _FB, _FC, _FD, _VA, _VB, _VC, _VD, _TA, _TB, _TC, _SCALE, _X1, _X2, _X3 = range(16)
 _N_ROWS = 16
-_HELD_CODE, _LINEAR_CODE = INTERP_CODES.index(Interp.HELD), INTERP_CODES.index(Interp.LINEAR)
 
 
 def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
@@ -210,63 +191,86 @@ def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
     Knot arrays hold a pad before the first knot: its "segment" is the
     pre-extrapolation (code BEFORE, slope in ``lin_slope``); the last knot's
     segment is the post-extrapolation (code AFTER).  So the segment index of
-    every sample is simply the index of the last knot before it.  Built column by
-    column from the knot columns (a drag makes a new spline per mouse move).
+    every sample is simply the index of the last knot before it.
     """
     cached = spline._cache.get("ts_tables")
     if cached is not None:
         return cached
-    c = spline.columns
-    n = len(c)
-    nan = math.nan
-
-    def padded(column: np.ndarray, pad: float) -> np.ndarray:
-        out = np.empty(n + 1)
-        out[0] = pad
-        out[1:] = column
-        return out
-
-    tables = {
-        "time": padded(c.time, nan), "value": padded(c.value, nan),
-        "pre_value": padded(c.pre_value, nan), "pre_slope": padded(c.pre_tan_slope, 0.0),
-        "post_slope": padded(c.post_tan_slope, 0.0), "lin_slope": np.zeros(n + 1),
-        "code": np.zeros(n + 1, dtype=np.intp), "risky": np.zeros(n + 1, dtype=bool),
-        "case": np.full(n + 1, _CASE_LINE, dtype=np.int8),
-        "line_base": padded(c.value, 0.0), "line_t": padded(c.time, 0.0),
-        "line_slope": np.zeros(n + 1),
-    }
+    knots = spline.knots
+    n = len(knots)
+    cols: dict[str, list[float]] = {key: [0.0] * (n + 1) for key in _KNOT_KEYS}
     seg = np.zeros((_N_ROWS, n + 1))
-    tables["code"][0] = _CODE_BEFORE
+    nan = math.nan
+    cols["time"][0] = cols["value"][0] = cols["pre_value"][0] = nan
+    cols["code"][0] = _CODE_BEFORE
+    cols["case"] = [float(_CASE_LINE)] * (n + 1)
+    for i, k in enumerate(knots, start=1):
+        cols["time"][i] = k.time
+        cols["value"][i] = k.value
+        cols["pre_value"][i] = k.left_value
+        cols["pre_slope"][i] = k.pre_tan_slope
+        cols["post_slope"][i] = k.post_tan_slope
+        cols["line_base"][i] = k.value
+        cols["line_t"][i] = k.time
     if n:
         # Ts extrapolates before the first knot as pre_value - slope * (t0 - t),
         # which rounds exactly like pre_value + slope * (t - t0).
         slope = _extrap_slope(spline, True)
-        tables["lin_slope"][0] = tables["line_slope"][0] = slope
-        tables["line_base"][0] = c.pre_value[0]
-        tables["line_t"][0] = c.time[0]
-        tables["lin_slope"][n] = tables["line_slope"][n] = _extrap_slope(spline, False)
-        tables["code"][n] = _CODE_AFTER
-    if n > 1:
-        # Segment i (1..n-1) runs from knot i-1 to knot i: ``b`` its first, ``e`` its last.
-        b_time, e_time = c.time[:-1], c.time[1:]
-        with np.errstate(all="ignore"):
-            tables["lin_slope"][1:n] = (c.pre_value[1:] - c.value[:-1]) / (e_time - b_time)
-        interp = c.interp[:-1]
-        code = tables["code"][1:n]
-        code[interp == _HELD_CODE] = _CODE_HELD
-        linear = interp == _LINEAR_CODE
-        code[linear] = _CODE_LINEAR
-        tables["line_slope"][1:n][linear] = tables["lin_slope"][1:n][linear]
-        curve = np.flatnonzero((interp != _HELD_CODE) & ~linear)
-        if curve.size:
-            _bezier_rows(c, curve, tables, seg)
+        cols["lin_slope"][0] = cols["line_slope"][0] = slope
+        cols["line_base"][0] = knots[0].left_value
+        cols["line_t"][0] = knots[0].time
+        cols["lin_slope"][n] = cols["line_slope"][n] = _extrap_slope(spline, False)
+        cols["code"][n] = _CODE_AFTER
+    for i in range(1, n):
+        b, e = knots[i - 1], knots[i]
+        cols["lin_slope"][i] = _segment_slope(b, e)
+        if b.next_interp == Interp.HELD:
+            cols["code"][i] = _CODE_HELD
+            continue
+        if b.next_interp == Interp.LINEAR:
+            cols["code"][i] = _CODE_LINEAR
+            cols["line_slope"][i] = cols["lin_slope"][i]
+            continue
+        interval = e.time - b.time
+        w1, w2 = b.post_tan_width / interval, e.pre_tan_width / interval
+        a1, a2 = _deregress_keep_ratio(w1, w2)
+        # Ts rewrites a width only when the solver changed it; keep the raw
+        # width otherwise so no rounding creeps in through the normalisation.
+        post_w = b.post_tan_width if a1 == w1 else a1 * interval
+        pre_w = e.pre_tan_width if a2 == w2 else a2 * interval
+        x0, x1, x2, x3 = b.time, b.time + post_w, e.time - pre_w, e.time
+        p0 = b.value
+        p1 = b.value + post_w * b.post_tan_slope
+        p2 = e.left_value + (-pre_w * e.pre_tan_slope)
+        p3 = e.left_value
+        kind, (fa, fb, fc, fd), risky = _classify(x0, x1, x2, x3)
+        cols["code"][i] = cols["case"][i] = kind
+        cols["risky"][i] = float(risky)
+        seg[:, i] = (
+            x0, fa, fb, fc, fd,
+            -p0 + 3 * p1 - 3 * p2 + p3,
+            3 * p0 - 6 * p1 + 3 * p2,
+            -3 * p0 + 3 * p1,
+            p0,
+            # Ts's derivative divides by the time cubic of the un-offset times.
+            -x0 + 3 * x1 - 3 * x2 + x3,
+            3 * x0 - 6 * x1 + 3 * x2,
+            -3 * x0 + 3 * x1,
+            _WELL_CONDITIONED * interval,
+            x1, x2, x3,
+        )
+    tables = {key: np.array(vals, dtype=float) for key, vals in cols.items()}
+    tables["code"] = tables["code"].astype(np.intp)
+    tables["case"] = tables["case"].astype(np.int8)
+    tables["risky"] = tables["risky"].astype(bool)
     tables["seg"] = seg
     if n:
+        first, last = knots[0], knots[-1]
         # usd-core 26.11 offsets each repeat by the rise of the side it
         # continues: left values before the knots, right values after them.
-        repeat_pre = float(c.pre_value[-1]) - float(c.pre_value[0])
-        repeat_post = float(c.value[-1]) - float(c.value[0])
-        t_first, t_last = float(c.time[0]), float(c.time[-1])
+        repeat_pre = last.left_value - first.left_value
+        repeat_post = last.value - first.value
+        t_first, t_last = first.time, last.time
     else:
         repeat_pre = repeat_post = t_first = t_last = 0.0
     pre_loop = _LOOP_CODE.get(ExtrapMode(spline.pre_extrap.mode), 0) if n > 1 else 0
@@ -284,44 +288,6 @@ def _spline_tables(spline: Spline) -> dict[str, np.ndarray]:
         arr.setflags(write=False)
     spline._cache["ts_tables"] = tables
     return tables
-
-
-def _bezier_rows(c: KnotColumns, curve: np.ndarray, tables: dict[str, np.ndarray],
-                 seg: np.ndarray) -> None:
-    """Fill the tables of the Bezier segments whose first knots are ``curve``."""
-    e = curve + 1
-    b_time, e_time = c.time[curve], c.time[e]
-    interval = e_time - b_time
-    post_raw, pre_raw = c.post_tan_width[curve], c.pre_tan_width[e]
-    w1, w2 = post_raw / interval, pre_raw / interval
-    a1, a2 = _deregress_keep_ratio(w1, w2)
-    # Ts rewrites a width only when the solver changed it; keep the raw
-    # width otherwise so no rounding creeps in through the normalisation.
-    post_w = np.where(a1 == w1, post_raw, a1 * interval)
-    pre_w = np.where(a2 == w2, pre_raw, a2 * interval)
-    x0, x1, x2, x3 = b_time, b_time + post_w, e_time - pre_w, e_time
-    p0 = c.value[curve]
-    p1 = p0 + post_w * c.post_tan_slope[curve]
-    p3 = c.pre_value[e]
-    p2 = p3 + (-pre_w * c.pre_tan_slope[e])
-    kind, consts, risky = _classify(x0, x1, x2, x3)
-    col = e  # a segment's column is its first knot's index + 1 (after the pad)
-    tables["code"][col] = kind
-    tables["case"][col] = kind
-    tables["risky"][col] = risky
-    seg[:, col] = (
-        x0, *consts,
-        -p0 + 3 * p1 - 3 * p2 + p3,
-        3 * p0 - 6 * p1 + 3 * p2,
-        -3 * p0 + 3 * p1,
-        p0,
-        # Ts's derivative divides by the time cubic of the un-offset times.
-        -x0 + 3 * x1 - 3 * x2 + x3,
-        3 * x0 - 6 * x1 + 3 * x2,
-        -3 * x0 + 3 * x1,
-        _WELL_CONDITIONED * interval,
-        x1, x2, x3,
-    )
 
 
 @dataclass(frozen=True, slots=True)
