@@ -21,6 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe
+from recipe_editor.core.sampling import SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.spline import (
     ExtrapMode,
@@ -352,69 +353,12 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
 
 
 def _sample(spline: Spline, t: np.ndarray) -> np.ndarray:
-    """``spline.eval(t)``, re-evaluating only where ``spline`` differs from the spline last
-    sampled on the same grid.
-
-    A knot drag changes one knot: only the two segments beside it change, so only the samples
-    there are evaluated again, on a spline of just the knots around them (the evaluator
-    computes every sample from its own segment alone, so every value is the same number a
-    full evaluation gives).  A change at either end knot, or to a looping spline, reaches the
-    extrapolation too: then everything is evaluated.
-    """
-    key = (t.size, float(t[0]), float(t[-1]))
-    prev = _SAMPLE_CACHE.get(key)
-    values = None
-    if prev is not None and np.array_equal(prev[1], t):
-        if prev[0] is spline:
-            values = prev[2].copy()
-        else:
-            span = _changed_span(prev[0], spline)
-            if span is not None:
-                values = prev[2].copy()
-                k0, k1 = span
-                c = spline.columns
-                i = int(np.searchsorted(t, c.time[k0], side="left"))
-                j = int(np.searchsorted(t, c.time[k1], side="right"))
-                if j > i:
-                    piece = KnotColumns._adopt(*(getattr(c, name)[k0:k1 + 1]
-                                                 for name in _COLUMN_NAMES))
-                    values[i:j] = Spline.from_columns(piece).eval(t[i:j])
-    if values is None:
-        values = np.asarray(spline.eval(t), dtype=float)
-    if len(_SAMPLE_CACHE) >= 16:
-        _SAMPLE_CACHE.clear()
-    _SAMPLE_CACHE[key] = (spline, t, values)
-    return values.copy()
+    """``spline.eval(t)`` (a fresh array), re-evaluating only where ``spline`` differs from
+    the spline last sampled on the same grid (``core.sampling``)."""
+    return _SAMPLE_CACHE.sample((t.size, float(t[0]), float(t[-1])), spline, t).copy()
 
 
-_SAMPLE_CACHE: dict[tuple[int, float, float], tuple[Spline, np.ndarray, np.ndarray]] = {}
-_COLUMN_NAMES = ("time", "value", "pre_value", "dual", "interp", "pre_tan_width",
-                 "pre_tan_slope", "post_tan_width", "post_tan_slope")
-
-
-def _changed_span(old: Spline, new: Spline) -> tuple[int, int] | None:
-    """Knot indices ``(k0, k1)``, both unchanged, such that ``old`` and ``new`` evaluate the
-    same outside ``[time of k0, time of k1]``; ``None`` when that is not a small part of them
-    (a different knot count or extrapolation, a loop, an end knot or many knots changed)."""
-    n = new.knot_count
-    if (old.knot_count != n or n < 4 or old.pre_extrap != new.pre_extrap
-            or old.post_extrap != new.post_extrap or new.pre_extrap.mode.is_loop
-            or new.post_extrap.mode.is_loop):
-        return None
-    a, b = old.columns, new.columns
-    # NaN compares unequal, so a NaN field counts as changed: never wrongly reused.
-    diff = ((a.time != b.time) | (a.value != b.value) | (a.pre_value != b.pre_value)
-            | (a.dual != b.dual) | (a.interp != b.interp)
-            | (a.pre_tan_width != b.pre_tan_width) | (a.pre_tan_slope != b.pre_tan_slope)
-            | (a.post_tan_width != b.post_tan_width) | (a.post_tan_slope != b.post_tan_slope))
-    where = np.flatnonzero(diff)
-    if where.size == 0:
-        return (n - 1, 0)
-    first, last = int(where[0]), int(where[-1])
-    # Knots 0-1 and n-2..n-1 set the extrapolation slopes.
-    if first <= 1 or last >= n - 2 or (last - first) * 4 > n:
-        return None
-    return first - 1, last + 1
+_SAMPLE_CACHE = SampleCache()
 
 
 def _close_loop(fitted: Spline, drift: float) -> Spline:

@@ -26,6 +26,7 @@ import numpy as np
 from recipe_editor.core import recipe as _engine
 from recipe_editor.core.evaluate import evaluate_many
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
+from recipe_editor.core.sampling import SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.spline import Interp, Knot, Spline
 from recipe_editor.model.events import DocumentEvent, EventEmitter
@@ -274,6 +275,11 @@ def _moved_knot(knots: Sequence[Knot], i: int, time: float, value: float) -> Kno
     return k.with_(time=t, value=v, pre_value=pre)
 
 
+#: Display grids of at least this many samples are patched after a knot edit (below it a
+#: full evaluation costs no more than the patch).
+DISPLAY_PATCH_MIN = 64
+
+
 class Document:
     """A shot, a recipe and a rig, with every recipe target kept applied.
 
@@ -291,6 +297,9 @@ class Document:
         recipe_path: str | None = None,
     ) -> None:
         self.events = EventEmitter()
+        # Display samples of the shot's own curves, patched beside a dragged knot.
+        self._display_samples = SampleCache(
+            size=32, full=lambda spline, t: evaluate_many([spline], t)[0])
         self.rig = rig
         self.shot_path = shot_path
         self.recipe_path = recipe_path
@@ -393,7 +402,9 @@ class Document:
 
         A target is read as ``scale * base(t - shift) + offset`` of the one curve its
         ingredient transforms (the source or its filtered refit): an edit makes a new spline
-        for every target, but only the base's evaluation tables get built, once.
+        for every target, but only the base's evaluation tables get built, once.  Any other
+        curve sampled on the same grid (at least ``DISPLAY_PATCH_MIN`` times) as last time is
+        evaluated again only beside the knots that changed (``core.sampling``).
         """
         t = np.asarray(times, dtype=float).reshape(-1)
         bases = self._eval.bases
@@ -402,8 +413,6 @@ class Document:
             mapping = bases.get(a)
             if mapping is not None:
                 by_base.setdefault(id(mapping[0]), []).append(i)
-        if not by_base:
-            return self.sample(avars, t)
         out = np.empty((len(avars), t.size))
         for group in by_base.values():
             maps = [bases[avars[i]] for i in group]
@@ -415,9 +424,24 @@ class Document:
             offset = np.array([m[2] for m in maps])[:, None]
             out[group] = values[where.reshape(-1)] * scale + offset
         rest = [i for i, a in enumerate(avars) if a not in bases]
-        if rest:
-            out[rest] = self._sample_curves([avars[i] for i in rest],
-                                            [self.curve(avars[i]) for i in rest], t)
+        if t.size < DISPLAY_PATCH_MIN:
+            if rest:
+                out[rest] = self._sample_curves([avars[i] for i in rest],
+                                                [self.curve(avars[i]) for i in rest], t)
+            return out
+        # A curve being dragged is a new spline per mouse move, one knot apart from the
+        # last: only the samples beside that knot are evaluated again.
+        grid = (t.size, float(t[0]), float(t[-1]))
+        others = []
+        for i in rest:
+            curve = self.curve(avars[i])
+            if isinstance(curve, Spline) and curve.knot_count:
+                out[i] = self._display_samples.sample((avars[i], *grid), curve, t)
+            else:
+                others.append(i)
+        if others:
+            out[others] = self._sample_curves([avars[i] for i in others],
+                                              [self.curve(avars[i]) for i in others], t)
         return out
 
     @staticmethod

@@ -106,3 +106,24 @@ def test_an_empty_source_gives_each_target_its_offset() -> None:
     got = doc.display_sample(["spine1.rz"], times)
     _assert_close(got, _exact(doc, ["spine1.rz"], times))
     np.testing.assert_allclose(got, 7.5)
+
+
+def test_a_dragged_source_is_drawn_again_only_beside_its_knot(monkeypatch) -> None:
+    doc = Document(load_shot(DEFAULT_SHOT), load_recipe(DEFAULT_RECIPE))
+    times = _times(doc)
+    spline = doc.curve("root.rz")
+    i = len(spline.knots) // 2
+    k = spline.knots[i]
+    doc.display_sample(["root.rz"], times)
+    sizes: list[int] = []
+    real = Spline.eval
+    monkeypatch.setattr(Spline, "eval", lambda self, x: sizes.append(np.size(x)) or real(self, x))
+    drag = doc.begin_knot_drag("root.rz", i)
+    for step in range(5):
+        drag.propose(k.time + 0.3 * np.sin(step), k.value + 7.0 * np.cos(step))
+        got = doc.display_sample(["root.rz"], times)
+        _assert_close(got, _exact(doc, ["root.rz"], times))
+    drag.cancel()
+    _assert_close(doc.display_sample(["root.rz"], times), _exact(doc, ["root.rz"], times))
+    # Each move evaluated one piece of a few frames, not the whole grid.
+    assert sizes and max(sizes) < times.size // 10
