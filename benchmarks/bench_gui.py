@@ -7,8 +7,10 @@ real mouse-move events sent to the plot's viewport.  Prints:
 - ``drag_curves_ms_median`` / ``drag_curves_ms_p95``: from sending one move event to the
   end of a forced synchronous repaint of the curve plot's and the ingredient table's
   viewports (the document re-evaluates inside the event; target <= 16 ms at p95);
-- ``drag_3d_fps``: 3D view renders per second of drag wall time, the event loop being
-  run between moves so the view's coalesced renders can happen (target >= 15).
+- ``drag_3d_fps``: 3D view frames shown per second of drag wall time, the event loop
+  being run between moves so the view's coalesced renders can happen and its frames
+  (drawn in the render process, ``recipe_editor/render/server.py``) can come back
+  (target >= 15).
 
 Uses the real main window (``recipe_editor.qt.main_window.MainWindow``); ``--widgets``
 measures the four editor widgets side by side instead.  Without a display it re-runs

@@ -100,8 +100,9 @@ def joint_role_colors(document: Any, rig: Rig) -> list[str]:
 class ChainView(QtWidgets.QWidget):
     """A 3D view (VTK through pyvista, off screen) of ``document``'s rig at ``document.frame``.
 
-    ``render_count`` counts finished renders; ``joint_positions()`` is the current pose.
-    Call ``shutdown()`` (or close the widget) before the application quits.
+    ``render_count`` counts frames shown (drawn in the render process, or here when
+    ``renders_in_process``); ``joint_positions()`` is the current pose.  Call
+    ``shutdown()`` (or close the widget) before the application quits.
     """
 
     def __init__(self, document: Any, parent: QtWidgets.QWidget | None = None) -> None:
