@@ -23,6 +23,26 @@ NO_DISPLAY_REASON = ("no display: the editor window tests need Xvfb (pytest-xvfb
                      "xvfb package installed) or a desktop session")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _render_process_started(qapp: Any) -> None:
+    """Start the shared 3D render process once, before the first view needs it: importing
+    VTK there takes a second or more on a busy machine, and the views' tests wait only a
+    few seconds for a frame."""
+    if not have_display():
+        return
+    import time
+
+    from recipe_editor.qt.render_link import shared_link
+
+    link = shared_link()
+    deadline = time.monotonic() + 60.0
+    while link is not None and not link.ready and not link.failed \
+            and time.monotonic() < deadline:
+        qapp.processEvents()
+        link.client.wait(0.05)
+    qapp.processEvents()
+
+
 @pytest.fixture(autouse=True)
 def _private_settings(tmp_path_factory: pytest.TempPathFactory,
                       monkeypatch: pytest.MonkeyPatch) -> None:
