@@ -48,6 +48,44 @@ RECOVERY_DELAY_MS = 3000
 STATUS_INTERVAL_MS = 150
 
 
+def _bundled(path: str | os.PathLike[str]) -> bool:
+    """True for the files that ship with the editor (examples stay pristine)."""
+    from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
+
+    resolved = Path(path).resolve()
+    return any(resolved.is_relative_to(root.resolve()) for root in (RESOURCES, EXAMPLE_SHOTS))
+
+
+def _with_shot_suffix(path: str, chosen_filter: str) -> str:
+    """``path`` with the extension of the chosen file type when it has none we write."""
+    if Path(path).suffix.lower() in (".json", ".usda", ".usdc", ".usd"):
+        return path
+    kind = ".usda" if "usda" in chosen_filter else ".usdc" if "usdc" in chosen_filter else ".json"
+    return path + kind
+
+
+def _with_recipe_reference(shot: Shot, shot_path: str, recipe_path: str | None) -> Shot:
+    """``shot`` naming its recipe in ``metadata["recipe"]`` as :func:`recipe_for_shot` finds
+    it from ``shot_path``: a bundled recipe by name, any other relative to the shot's folder.
+    Without a saved recipe the shot is written as it is."""
+    from dataclasses import replace
+
+    from recipe_editor.resources import RESOURCES
+
+    if not recipe_path or not Path(recipe_path).is_file():
+        return shot
+    recipe = Path(recipe_path).resolve()
+    if recipe.is_relative_to(RESOURCES.resolve()):
+        named = recipe.stem
+    else:
+        named = Path(os.path.relpath(recipe, Path(shot_path).resolve().parent)).as_posix()
+    metadata = dict(shot.metadata) if isinstance(shot.metadata, dict) else {}
+    if metadata.get("recipe") == named:
+        return shot
+    metadata["recipe"] = named
+    return replace(shot, metadata=metadata)
+
+
 def recipe_for_shot(shot: Shot, shot_path: str | os.PathLike[str] | None) -> Path | None:
     """The recipe a shot asks for: ``metadata["recipe"]`` (relative to the shot's folder,
     or a bundled recipe's name), else the bundled default for the bundled default shot, else
@@ -214,6 +252,10 @@ class MainWindow(QMainWindow):
         self.save_action = self._action("&Save Recipe", self.save_recipe, key.StandardKey.Save)
         self.save_as_action = self._action("Save Recipe &As…", self.save_recipe_as,
                                            key("Ctrl+Shift+S"))
+        self.save_shot_action = self._action(
+            "Save S&hot", self.save_shot, key("Ctrl+Alt+S"),
+            "Save the shot with its source curves as edited (the recipe re-applies on open)")
+        self.save_shot_as_action = self._action("Save Shot As…", self.save_shot_as)
         self.export_action = self._action("&Export Applied Shot…", self.export_shot_dialog,
                                           key("Ctrl+E"),
                                           "Write the shot with every target authored as a spline")
@@ -222,8 +264,8 @@ class MainWindow(QMainWindow):
                                            "Extract scale, offset and shift from example animation")
         self.quit_action = self._action("&Quit", self.close, key.StandardKey.Quit)
         for a in (self.open_shot_action, self.open_recipe_action, None, self.save_action,
-                  self.save_as_action, self.export_action, None, self.extract_action, None,
-                  self.quit_action):
+                  self.save_as_action, self.save_shot_action, self.save_shot_as_action,
+                  self.export_action, None, self.extract_action, None, self.quit_action):
             if a is None:
                 file_menu.addSeparator()
             else:
@@ -580,9 +622,7 @@ class MainWindow(QMainWindow):
     def save_recipe(self) -> bool:
         """Save the recipe to its file (asks for one when it has none)."""
         path = self.document.recipe_path
-        from recipe_editor.resources import RESOURCES
-
-        if not path or Path(path).resolve().is_relative_to(RESOURCES.resolve()):
+        if not path or _bundled(path):
             # The bundled examples stay pristine: saving them asks where to put a copy.
             return self.save_recipe_as()
         return self.save_recipe_to(path)
@@ -614,6 +654,46 @@ class MainWindow(QMainWindow):
         self.show_message(f"saved {Path(path).name}")
         return True
 
+    def save_shot(self) -> bool:
+        """Save the shot, source curves as edited, to its file (asks for one when it has
+        none or is a bundled example)."""
+        path = self.document.shot_path
+        if not path or _bundled(path):
+            return self.save_shot_as()
+        return self.save_shot_to(path)
+
+    def save_shot_as(self) -> bool:
+        """Ask for a file and save the shot there (JSON or USD by extension)."""
+        doc = self.document
+        start = Path(doc.shot_path).name if doc.shot_path and _bundled(doc.shot_path) \
+            else doc.shot_path or "shot.json"
+        path, chosen = QFileDialog.getSaveFileName(self, "Save shot as", start, EXPORT_FILTER)
+        if not path:
+            return False
+        return self.save_shot_to(_with_shot_suffix(path, chosen))
+
+    def save_shot_to(self, path: str | os.PathLike[str]) -> bool:
+        """Write the shot to ``path`` (atomically), naming the recipe it goes with, so that
+        opening it again brings the same recipe; True on success."""
+        from recipe_editor.io.shots import save_shot
+
+        self.commit_pending()
+        path = str(path)
+        shot = self.document.shot
+        try:
+            save_shot(_with_recipe_reference(shot, path, self.document.recipe_path), path)
+        except LoadError as exc:
+            QMessageBox.critical(self, "Could not save the shot", _problems_text(exc.problems))
+            return False
+        except Exception as exc:  # a failed save must never take the editor down
+            QMessageBox.critical(self, "Could not save the shot", f"{path}: {exc}")
+            return False
+        self.document.shot_path = path
+        self._saved_shot = shot
+        self._mark_saved_if_clean()
+        self.show_message(f"saved {Path(path).name}")
+        return True
+
     def export_shot_dialog(self) -> bool:
         """Ask for a file and export the applied shot there (JSON or USD by extension)."""
         doc = self.document
@@ -623,9 +703,7 @@ class MainWindow(QMainWindow):
                                                    f"{stem}_applied.json", EXPORT_FILTER)
         if not path:
             return False
-        if Path(path).suffix.lower() not in (".json", ".usda", ".usdc", ".usd"):
-            path += ".usda" if "usda" in chosen else ".usdc" if "usdc" in chosen else ".json"
-        return self.export_shot_to(path)
+        return self.export_shot_to(_with_shot_suffix(path, chosen))
 
     def export_shot_to(self, path: str | os.PathLike[str]) -> bool:
         """Write ``document.applied_shot()`` to ``path``; the shot's edits count as saved."""
@@ -677,7 +755,8 @@ class MainWindow(QMainWindow):
                           QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
                           | QMessageBox.StandardButton.Cancel, self)
         box.setObjectName("unsavedChangesBox")
-        box.setInformativeText("Source-curve edits are saved by exporting the applied shot.")
+        box.setInformativeText("The shot is saved with its source curves as edited; "
+                               "File > Export Applied Shot also writes every target.")
         box.setDefaultButton(QMessageBox.StandardButton.Save)
         answer = self._show_modal(box)
         if answer == QMessageBox.StandardButton.Cancel:
@@ -686,7 +765,7 @@ class MainWindow(QMainWindow):
             return True
         if ("the recipe" in what) and not self.save_recipe():
             return False
-        return not self._shot_modified() or self.export_shot_dialog()
+        return not self._shot_modified() or self.save_shot()
 
     # ------------------------------------------------------------- recovery
     def _schedule_recovery(self) -> None:

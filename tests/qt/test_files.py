@@ -111,3 +111,73 @@ def test_save_in_the_close_prompt_writes_the_recipe(make_window, tmp_path):
     window.close()
     assert seen and not window.isVisible()
     assert load_recipe(recipe_path).ingredients[1].targets[0].offset == -4.0
+
+
+def _copied_fish(tmp_path) -> tuple:
+    shot, recipe = tmp_path / "fish.json", tmp_path / "recipes" / "swim.json"
+    recipe.parent.mkdir()
+    shutil.copyfile(DEFAULT_SHOT, shot)
+    shutil.copyfile(DEFAULT_RECIPE, recipe)
+    return shot, recipe
+
+
+@pytest.mark.parametrize("suffix", [".json", ".usda"])
+def test_save_shot_keeps_the_source_edits_and_names_the_recipe(make_window, tmp_path, suffix):
+    shot_path, recipe_path = _copied_fish(tmp_path)
+    window = make_window(shot_path, recipe_path)
+    doc = window.document
+    knot = doc.curve("root.rz").knots[9]
+    doc.move_knot("root.rz", 9, knot.time, knot.value + 12.5)
+    doc.set_target(0, 2, scale=0.333)
+    out = tmp_path / "shots" / f"edited{suffix}"
+    out.parent.mkdir()
+    assert window.save_shot_to(out)
+    assert window.save_recipe_to(recipe_path)
+    assert not window.isWindowModified()
+    assert out.name in window.windowTitle()
+    assert load_shot(out).avars["root.rz"] == doc.curve("root.rz")
+
+    again = make_window(out)  # no recipe given: the shot names it
+    assert again.document.recipe_path is not None
+    assert again.document.recipe == doc.recipe
+    times = np.linspace(doc.shot.start, doc.shot.end, 150)
+    avars = ["root.rz", *doc.target_avars()]
+    assert np.allclose(again.document.sample(avars, times), doc.sample(avars, times),
+                       atol=1e-9)
+
+
+def test_save_shot_of_a_bundled_example_asks_for_a_copy(window, tmp_path, monkeypatch):
+    from PySide6.QtWidgets import QFileDialog
+
+    doc = window.document
+    pristine = DEFAULT_SHOT.read_bytes()
+    knot = doc.curve("root.rz").knots[5]
+    doc.move_knot("root.rz", 5, knot.time, knot.value - 3.0)
+    asked: list[str] = []
+
+    def ask(parent, title, start, filters):
+        asked.append(start)
+        return str(tmp_path / "my_fish"), "Shot JSON (*.json)"
+
+    monkeypatch.setattr(QFileDialog, "getSaveFileName", ask)
+    assert window.save_shot()
+    assert asked and asked[0] == DEFAULT_SHOT.name
+    assert DEFAULT_SHOT.read_bytes() == pristine
+    saved = load_shot(tmp_path / "my_fish.json")
+    assert saved.avars["root.rz"] == doc.curve("root.rz")
+    # The bundled recipe is named, so the copy opens with it.
+    assert saved.metadata["recipe"] == DEFAULT_RECIPE.stem
+
+
+def test_save_in_the_close_prompt_writes_the_edited_shot(make_window, tmp_path):
+    shot_path, recipe_path = _copied_fish(tmp_path)
+    window = make_window(shot_path, recipe_path)
+    doc = window.document
+    knot = doc.curve("root.rz").knots[7]
+    doc.move_knot("root.rz", 7, knot.time, knot.value + 4.0)
+    edited = doc.curve("root.rz")
+    seen: list[str] = []
+    answer_modal(QMessageBox.StandardButton.Save, seen)
+    window.close()
+    assert seen and "source curves" in seen[0] and not window.isVisible()
+    assert load_shot(shot_path).avars["root.rz"] == edited
