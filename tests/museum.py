@@ -159,6 +159,12 @@ MUSEUM: dict[str, Spline] = {
         (_k(0.0, 0.0, H), _k(3.0, 4.0, L), _k(7.0, 1.0, H), _k(9.0, 2.0, H)),
         _ex(_OSC), _ex(_OSC),
     ),
+    # Found by the Ts oracle: a width of 7e-48 makes the segment start vertical, and both
+    # Ts and we give an infinite derivative there.
+    "tiny_tangent_width": Spline(
+        (_k(0.0, 0.0, H), _k(0.8999999999999999, 0.0, C, post=(7.024070732549754e-48, 1.0)),
+         _k(3.494814815719073, 0.0, H)),
+    ),
     "fox_ear_gallop": _auto_eased(
         [float(i) for i in range(len(_FOX_EAR_GALLOP))], _FOX_EAR_GALLOP,
         _ex(_REPEAT), _ex(_REPEAT),

@@ -21,7 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe
-from recipe_editor.core.sampling import SampleCache
+from recipe_editor.core.sampling import COLUMN_NAMES, SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.spline import (
     ExtrapMode,
@@ -339,17 +339,46 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
             return Spline.from_columns(fitted.columns, reset, reset)
         return _close_loop(fitted, keep_drift)
 
-    lo = float(shot.start) - max(max(shifts), 0.0)
-    hi = float(shot.end) - min(min(shifts), 0.0)
-    hi = max(hi, lo + 1.0)  # a one-frame shot still needs a span to filter over
-    n = max(int(np.ceil((hi - lo) / step)), 1)
-    t = np.linspace(lo, hi, n + 1)
-    values = _sample(spline, t)
-    filtered = fft_filter(values, flt.type, flt.cutoff_period, order=flt.order,
-                          periodic=False, dt=(hi - lo) / n)
-    inside = src_times[(src_times > lo) & (src_times < hi)]
-    knot_times = np.concatenate([[lo], inside, [hi]])
-    return fit_spline(t, filtered, knot_times, max_knots=max(budget, len(knot_times)))
+    # The filtered source is read over [start - shift, end - shift] for every shift (and
+    # over the shot itself).  Shifts far apart (a target delayed by thousands of frames)
+    # would make one window of millions of samples: windows that do not come within a few
+    # cutoff periods of each other are filtered apart and joined into one spline.
+    windows = _read_windows(shifts, float(shot.start), float(shot.end), 4 * flt.cutoff_period)
+    pieces = []
+    for lo, hi in windows:
+        n = max(int(np.ceil((hi - lo) / step)), 1)
+        t = np.linspace(lo, hi, n + 1)
+        values = _sample(spline, t)
+        filtered = fft_filter(values, flt.type, flt.cutoff_period, order=flt.order,
+                              periodic=False, dt=(hi - lo) / n)
+        inside = src_times[(src_times > lo) & (src_times < hi)]
+        knot_times = np.concatenate([[lo], inside, [hi]])
+        share = max(budget // len(windows), 2)
+        pieces.append(fit_spline(t, filtered, knot_times,
+                                 max_knots=max(share, len(knot_times))))
+    if len(pieces) == 1:
+        return pieces[0]
+    # Each piece holds between its own first and last knot; between pieces (read by no
+    # target) the joining segments are whatever the end knots make them.
+    first, last = pieces[0], pieces[-1]
+    columns = [np.concatenate([getattr(p.columns, name) for p in pieces])
+               for name in COLUMN_NAMES]
+    return Spline.from_columns(KnotColumns._adopt(*columns), first.pre_extrap, last.post_extrap)
+
+
+def _read_windows(shifts: list[float], start: float, end: float,
+                  margin: float) -> list[tuple[float, float]]:
+    """The time spans a filtered source is read over, ``[start - shift, end - shift]`` for
+    each shift and for 0 (at least a frame long), in time order, merged where they come
+    within ``margin`` of each other."""
+    spans = sorted((start - s, max(end - s, start - s + 1.0)) for s in set(shifts) | {0.0})
+    merged = [spans[0]]
+    for lo, hi in spans[1:]:
+        if lo <= merged[-1][1] + margin:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
+        else:
+            merged.append((lo, hi))
+    return merged
 
 
 def _sample(spline: Spline, t: np.ndarray) -> np.ndarray:

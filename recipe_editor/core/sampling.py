@@ -16,7 +16,7 @@ import numpy as np
 
 from recipe_editor.core.spline import KnotColumns, Spline
 
-_COLUMN_NAMES = ("time", "value", "pre_value", "dual", "interp", "pre_tan_width",
+COLUMN_NAMES = ("time", "value", "pre_value", "dual", "interp", "pre_tan_width",
                  "pre_tan_slope", "post_tan_width", "post_tan_slope")
 
 Evaluator = Callable[[Spline, np.ndarray], np.ndarray]
@@ -61,7 +61,7 @@ class SampleCache:
                 j = int(np.searchsorted(t, c.time[k1], side="right"))
                 if j > i:
                     piece = KnotColumns._adopt(*(getattr(c, name)[k0:k1 + 1]
-                                                 for name in _COLUMN_NAMES))
+                                                 for name in COLUMN_NAMES))
                     values[i:j] = Spline.from_columns(piece).eval(t[i:j])
         if values is None:
             values = np.array(self._full(spline, t), dtype=float)

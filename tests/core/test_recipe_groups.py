@@ -178,3 +178,35 @@ def test_a_middle_knot_move_evaluates_only_the_samples_beside_it(monkeypatch) ->
     np.testing.assert_array_equal(engine._sample(moved, t), real(moved, t))
     # Two 4-frame segments of a 250-frame grid.
     assert sizes[0] < t.size // 20
+
+
+def test_a_far_delayed_target_is_filtered_over_its_own_window(monkeypatch) -> None:
+    """A target delayed by half a million frames must not make the filter sample the half
+    million frames between it and the others; the near targets do not change at all."""
+    from recipe_editor.core import filtering
+
+    shot = Shot(fps=24.0, start=1.0, end=200.0, avars={"root.rz": swim_source()})
+    near = (Target("s1.rz", 0.5, 0.0, 1.5), Target("s2.rz", 0.8, 1.0, 9.0))
+    far = Target("far.rz", 1.2, 5.0, 5.0e5)
+    sizes: list[int] = []
+    real = filtering.fft_filter
+    monkeypatch.setattr(filtering, "fft_filter",
+                        lambda values, *a, **k: sizes.append(len(values)) or real(values, *a, **k))
+    for cache in (engine._SAMPLE_CACHE, engine._FILTER_CACHE):
+        cache.clear()
+    alone = apply_ingredient(Ingredient("tail", "root.rz", near, HIGH), shot.avars["root.rz"],
+                             shot)
+    both = apply_ingredient(Ingredient("tail", "root.rz", (*near, far), HIGH),
+                            shot.avars["root.rz"], shot)
+    assert max(sizes) < 2000  # about 4 samples a frame over a few hundred frames
+    frames = shot.frames()
+    for t in near:
+        # The same curve over the shot, where the target is read (it also carries the far
+        # piece's knots, and joins them outside the window the filter covered).
+        times = np.linspace(shot.start, shot.end, 2000)
+        np.testing.assert_array_equal(both[t.avar].eval(times), alone[t.avar].eval(times))
+    # Over the shot the far target reads the source half a million frames back, where it is
+    # held still: its swim (the high-passed part) is nothing, so the target sits at its offset.
+    np.testing.assert_allclose(both["far.rz"].eval(frames), far.offset, atol=1e-6)
+    assert both["far.rz"].knot_count <= (engine.KNOT_BUDGET_FACTOR
+                                         * shot.avars["root.rz"].knot_count)

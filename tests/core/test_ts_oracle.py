@@ -57,8 +57,11 @@ def _ts_arrays(spline: Spline, times: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 def _assert_agrees(ours: np.ndarray, ref: np.ndarray, ok: np.ndarray, what: str) -> None:
     both_nan = np.isnan(ours) & np.isnan(ref)
-    err = np.abs(ours - ref)
-    good = both_nan | (err <= TOLERANCE * np.maximum(1.0, np.abs(ref)))
+    # Equal values agree, infinities included (a vertical tangent's derivative is inf in
+    # Ts as here, and inf - inf would be NaN).
+    with np.errstate(invalid="ignore"):
+        err = np.abs(ours - ref)
+    good = both_nan | (ours == ref) | (err <= TOLERANCE * np.maximum(1.0, np.abs(ref)))
     bad = ok & ~good
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
