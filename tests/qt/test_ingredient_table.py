@@ -332,3 +332,44 @@ def test_typing_a_number_on_a_selected_row_edits_its_scale(window, qtbot):
     QTest.keyClick(box, Qt.Key.Key_Return)
     assert doc.recipe.ingredients[0].targets[2].scale == 1.25
     assert doc.undo_text == f"Set {doc.recipe.ingredients[0].targets[2].avar} scale"
+
+
+def _context_menu_on(table, row_item, *path: str, qtbot) -> None:
+    """Right-click ``row_item`` and click through the popup menus along ``path``."""
+    from PySide6.QtGui import QContextMenuEvent
+
+    def click(depth: int) -> None:
+        menu = QApplication.activePopupWidget()
+        assert isinstance(menu, QMenu), path[:depth]
+        action = next(a for a in menu.actions() if a.text() == path[depth])
+        if depth + 1 < len(path):
+            QTimer.singleShot(150, lambda: click(depth + 1))
+        QTest.mouseClick(menu, LEFT, NOMOD, menu.actionGeometry(action).center())
+
+    vp = table.tree.viewport()
+    pos = table.tree.visualItemRect(row_item).center()
+    QTimer.singleShot(150, lambda: click(0))
+    QApplication.sendEvent(vp, QContextMenuEvent(QContextMenuEvent.Reason.Mouse, pos,
+                                                 vp.mapToGlobal(pos)))
+
+
+def test_the_context_menu_adds_and_removes_targets_and_ingredients(small, qtbot):
+    doc, table, _ = small
+    targets = lambda: [t.avar for t in doc.recipe.ingredients[0].targets]  # noqa: E731
+    _context_menu_on(table, table.tree.topLevelItem(0), "Add target", "b.rz", qtbot=qtbot)
+    qtbot.waitUntil(lambda: targets() == ["c.rz", "b.rz"], timeout=3000)
+    qtbot.waitUntil(lambda: table.tree.topLevelItem(0).childCount() == 2, timeout=2000)
+
+    row = table.tree.topLevelItem(0).child(0)
+    _context_menu_on(table, row, "Remove target c.rz", qtbot=qtbot)
+    qtbot.waitUntil(lambda: targets() == ["b.rz"], timeout=3000)
+
+    _context_menu_on(table, table.tree.topLevelItem(0), "Add ingredient", qtbot=qtbot)
+    qtbot.waitUntil(lambda: len(doc.recipe.ingredients) == 2, timeout=3000)
+    qtbot.waitUntil(lambda: table.tree.topLevelItemCount() == 2, timeout=2000)
+    _context_menu_on(table, table.tree.topLevelItem(1), "Remove ingredient ingredient2",
+                     qtbot=qtbot)
+    qtbot.waitUntil(lambda: len(doc.recipe.ingredients) == 1, timeout=3000)
+    for _ in range(4):
+        doc.undo()
+    assert targets() == ["c.rz"] and not doc.can_undo
