@@ -163,6 +163,11 @@ class _IngredientHeader(QWidget):
         self.filter_on.setObjectName("filterCheck")
         self.filter_on.setToolTip("Filter the source before it is copied "
                                   "(e.g. drop a fish's turns)")
+        # The box is filled with the Base colour, which is the row's own: darker, it reads
+        # as a box on every row (unticked it was invisible, the word looked like a label).
+        pal = self.filter_on.palette()
+        pal.setColor(QPalette.ColorRole.Base, theme.CHECK_BOX)
+        self.filter_on.setPalette(pal)
         self.filter_type = QComboBox(self)
         self.filter_type.setObjectName("filterType")
         for key, text in _FILTER_TYPES:

@@ -17,6 +17,8 @@ ALTERNATE = QColor(50, 50, 50)
 BUTTON = QColor(68, 68, 68)
 TEXT = QColor(214, 214, 214)
 DIM_TEXT = QColor(140, 140, 140)
+#: The fill of a check box drawn on a table row (darker than either row colour).
+CHECK_BOX = QColor(26, 26, 26)
 #: The selection accent (a Maya-like warm orange-yellow) and a cooler highlight for focus.
 ACCENT = QColor(255, 176, 40)
 HIGHLIGHT = QColor(82, 133, 166)
