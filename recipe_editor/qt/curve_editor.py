@@ -346,6 +346,7 @@ class CurveEditor(QWidget):
         self.legend.setObjectName("curveList")
         self.legend.setToolTip("Curves shown in the editor: untick to hide one")
         self.legend.setUniformItemSizes(True)
+        theme.show_check_boxes(self.legend)
         self.legend.itemChanged.connect(self._on_legend_item)
         self.legend.installEventFilter(self)
 

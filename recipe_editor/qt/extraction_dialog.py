@@ -13,7 +13,7 @@ from dataclasses import replace
 from typing import Any
 
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QGuiApplication
+from PySide6.QtGui import QColor, QGuiApplication, QPalette
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QCheckBox,
@@ -37,6 +37,7 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.extraction import Extraction, ExtractionError, extract_ingredient
 from recipe_editor.core.recipe_types import Recipe
+from recipe_editor.qt import theme
 
 RESULT_COLUMNS = ("Target", "Shift", "Scale", "Offset", "r²", "rms")
 
@@ -88,6 +89,7 @@ class ExtractionDialog(QDialog):
         self.target_list = QListWidget(self)
         self.target_list.setObjectName("extractTargets")
         self.target_list.setSelectionMode(QAbstractItemView.SelectionMode.NoSelection)
+        theme.show_check_boxes(self.target_list)
         for name in names:
             item = QListWidgetItem(name)
             item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
@@ -133,7 +135,7 @@ class ExtractionDialog(QDialog):
         self.warnings.setReadOnly(True)
         self.warnings.setMaximumHeight(120)
         self.warnings.setPlaceholderText("Warnings appear here after extraction.")
-        self.warnings.setStyleSheet("color: #e0b050;")
+        self._set_warnings_tone(warning=True)
 
         lists = QSplitter(Qt.Orientation.Horizontal, self)
         for title, widget in (("Source", self.source_list), ("Targets", self.target_list)):
@@ -211,6 +213,17 @@ class ExtractionDialog(QDialog):
         """What the warnings box says (a refusal, the extraction's warnings, or none)."""
         return self.warnings.toPlainText()
 
+    def _show_warnings(self, text: str, *, warning: bool = True) -> None:
+        """``text`` in the warnings box: warnings and refusals in amber, "No warnings." in
+        the quiet text colour."""
+        self.warnings.setPlainText(text)
+        self._set_warnings_tone(warning=warning)
+
+    def _set_warnings_tone(self, *, warning: bool) -> None:
+        pal = self.warnings.palette()
+        pal.setColor(QPalette.ColorRole.Text, QColor("#e0b050") if warning else theme.DIM_TEXT)
+        self.warnings.setPalette(pal)
+
     def extract(self) -> Extraction | None:
         """Run extraction with the dialog's choices; fills the result table and warnings."""
         source, targets = self.chosen()
@@ -218,7 +231,7 @@ class ExtractionDialog(QDialog):
         self.use_button.setEnabled(False)
         self.results.setRowCount(0)
         if source is None or not targets:
-            self.warnings.setPlainText("Choose a source and at least one target.")
+            self._show_warnings("Choose a source and at least one target.")
             return None
         QGuiApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
         try:
@@ -229,7 +242,7 @@ class ExtractionDialog(QDialog):
                 highpass=self.highpass.value() if self.highpass_on.isChecked() else None,
                 name=self.name_edit.text().strip() or "extracted")
         except (ExtractionError, ValueError) as exc:
-            self.warnings.setPlainText(str(exc))
+            self._show_warnings(str(exc))
             return None
         finally:
             QGuiApplication.restoreOverrideCursor()
@@ -244,8 +257,8 @@ class ExtractionDialog(QDialog):
                     item.setTextAlignment(Qt.AlignmentFlag.AlignRight
                                           | Qt.AlignmentFlag.AlignVCenter)
                 self.results.setItem(r, c, item)
-        self.warnings.setPlainText("\n".join(f"⚠ {w}" for w in result.warnings)
-                              if result.warnings else "No warnings.")
+        self._show_warnings("\n".join(f"⚠ {w}" for w in result.warnings)
+                            if result.warnings else "No warnings.", warning=bool(result.warnings))
         self.use_button.setEnabled(True)
         return result
 
@@ -260,6 +273,6 @@ class ExtractionDialog(QDialog):
         try:
             self.document.set_recipe(new, f"Use extracted {new.ingredients[-1].name}")
         except ValueError as exc:
-            self.warnings.setPlainText(str(exc))
+            self._show_warnings(str(exc))
             return
         self.accept()

@@ -8,7 +8,7 @@ warm accent for whatever is selected, so the eye goes to the edit.
 from __future__ import annotations
 
 from PySide6.QtGui import QColor, QFont, QPalette
-from PySide6.QtWidgets import QApplication
+from PySide6.QtWidgets import QAbstractItemView, QApplication
 
 #: Panel, base and text greys (RGB).
 WINDOW = QColor(58, 58, 58)
@@ -78,6 +78,20 @@ def apply_theme(app: QApplication) -> None:
     if font.pointSizeF() < 9.5:
         font.setPointSizeF(9.5)
     app.setFont(font)
+
+
+def show_check_boxes(view: QAbstractItemView) -> None:
+    """Make the check boxes of ``view``'s items visible when unticked.
+
+    Fusion fills a check box with the Base colour, which is also an item view's background:
+    unticked, the box vanished.  The view keeps its background (now drawn with the
+    alternate role) and its boxes get the darker :data:`CHECK_BOX` fill.
+    """
+    pal = view.palette()
+    pal.setColor(QPalette.ColorRole.AlternateBase, pal.color(QPalette.ColorRole.Base))
+    pal.setColor(QPalette.ColorRole.Base, CHECK_BOX)
+    view.setPalette(pal)
+    view.viewport().setBackgroundRole(QPalette.ColorRole.AlternateBase)
 
 
 def ramp_color(i: int, n: int) -> QColor:
