@@ -659,6 +659,11 @@ class ChainView(QtWidgets.QWidget):
         p = QtGui.QPainter(self)
         if self._image.isNull():
             p.fillRect(self.rect(), QtGui.QColor(BACKGROUND[0]))
+            if self.render_pending and not self._closed:
+                # The first frame waits for the render process to load VTK (a second or so).
+                p.setPen(QtGui.QColor(LABEL_COLOR))
+                p.drawText(self.rect(), QtCore.Qt.AlignmentFlag.AlignCenter,
+                           "Starting the 3D view…")
         else:
             p.drawImage(QtCore.QRectF(self.rect()), self._image)
         p.end()
