@@ -397,55 +397,50 @@ def test_without_the_render_process_the_view_draws_itself(qtbot, monkeypatch):
         widget.shutdown()
 
 
-def test_the_view_carries_on_when_the_render_process_dies(qtbot, monkeypatch):
+@pytest.fixture
+def own_link_view(qtbot, monkeypatch):
+    """A view drawn by a render process of its own (``(view, link)``), so a test may kill
+    that process without taking the shared one down; both are stopped afterwards."""
     from recipe_editor.qt import chain_view as cv
     from recipe_editor.qt.render_link import RenderLink
 
     link = RenderLink()
     monkeypatch.setattr(cv, "shared_link", lambda: link)
-    doc = _document()
-    widget = _shown(qtbot, doc)
+    widget = _shown(qtbot, _document())
     try:
         qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending,
                         timeout=30000)
         assert not widget.renders_in_process
-        link.client._proc.kill()
-        link.client._proc.wait()
-        before = widget.render_count
-        doc.set_frame(37.0)
-        _settle(qtbot, widget, before)
-        assert widget.renders_in_process and link.failed
-        assert _lit_fraction(widget) > 0.01
-        np.testing.assert_allclose(widget.joint_positions(), _expected_positions(doc),
-                                   atol=1e-12)
+        yield widget, link
     finally:
         widget.shutdown()
         link.close()
 
 
-def test_a_hung_render_process_is_given_up_on(qtbot, monkeypatch):
+def _after_losing_the_process(qtbot, widget, link, frame: float) -> None:
+    """Move to ``frame``: the view must draw it itself, the same pose as ever."""
+    doc = widget.document
+    before = widget.render_count
+    doc.set_frame(frame)
+    _settle(qtbot, widget, before)
+    assert widget.renders_in_process and link.failed
+    assert _lit_fraction(widget) > 0.01
+    np.testing.assert_allclose(widget.joint_positions(), _expected_positions(doc), atol=1e-12)
+
+
+def test_the_view_carries_on_when_the_render_process_dies(own_link_view, qtbot):
+    widget, link = own_link_view
+    link.client._proc.kill()
+    link.client._proc.wait()
+    _after_losing_the_process(qtbot, widget, link, 37.0)
+
+
+def test_a_hung_render_process_is_given_up_on(own_link_view, qtbot):
     import signal
 
-    from recipe_editor.qt import chain_view as cv
-    from recipe_editor.qt.render_link import RenderLink
-
-    link = RenderLink()
-    monkeypatch.setattr(cv, "shared_link", lambda: link)
-    doc = _document()
-    widget = _shown(qtbot, doc)
+    widget, link = own_link_view
     widget._watchdog.setInterval(300)
-    try:
-        qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending,
-                        timeout=30000)
-        proc = link.client._proc
-        proc.send_signal(signal.SIGSTOP)
-        before = widget.render_count
-        doc.set_frame(25.0)
-        _settle(qtbot, widget, before)
-        assert widget.renders_in_process and link.failed
-        assert proc.poll() is not None  # stopped for good, not left behind
-        np.testing.assert_allclose(widget.joint_positions(), _expected_positions(doc),
-                                   atol=1e-12)
-    finally:
-        widget.shutdown()
-        link.close()
+    proc = link.client._proc
+    proc.send_signal(signal.SIGSTOP)
+    _after_losing_the_process(qtbot, widget, link, 25.0)
+    assert proc.poll() is not None  # stopped for good, not left behind
