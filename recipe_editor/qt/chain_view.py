@@ -105,6 +105,9 @@ class ChainView(QtWidgets.QWidget):
     ``shutdown()`` (or close the widget) before the application quits.
     """
 
+    #: A message for the status bar (the render process went away).
+    message = QtCore.Signal(str)
+
     def __init__(self, document: Any, parent: QtWidgets.QWidget | None = None) -> None:
         super().__init__(parent)
         self.render_count = 0
@@ -622,8 +625,10 @@ class ChainView(QtWidgets.QWidget):
         if self._frame_waiting and not self._closed:
             self._render_soon()
 
-    def _render_link_lost(self) -> None:
-        """The render process is gone: draw here from now on."""
+    def _render_link_lost(self, reason: str = "") -> None:
+        """The render process is gone (``reason``): draw here from now on."""
+        if self._link is not None and not self._closed and reason:
+            self.message.emit(f"3D view: {reason}; drawing it in the editor from now on")
         self._link = None
         self._buffer = None
         self._watchdog.stop()

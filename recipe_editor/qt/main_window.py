@@ -168,6 +168,7 @@ class MainWindow(QMainWindow):
         self.curve_editor.ingredientRequested.connect(lambda i: self.ingredient_table.select(i))
         self.curve_editor.knotSelectionChanged.connect(self._on_knot_selection)
         self.curve_editor.message.connect(self.show_message)
+        self.chain_view.message.connect(self.show_message)
         events = document.events
         callback = events.connect(self._on_event)
         self.destroyed.connect(lambda *_: events.disconnect(callback))

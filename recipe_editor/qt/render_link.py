@@ -83,7 +83,7 @@ class RenderLink(QtCore.QObject):
             self.fail(str(exc))
             return None
 
-    def close(self) -> None:
+    def close(self, reason: str = "the render process was stopped") -> None:
         """Stop the process; views still open fall back to rendering in this process."""
         if self.closed:
             return
@@ -92,7 +92,7 @@ class RenderLink(QtCore.QObject):
         self._start_timer.stop()
         self.client.close()
         for view in self._live_views():
-            view._render_link_lost()
+            view._render_link_lost(reason)
 
     def _on_readable(self, *_: Any) -> None:
         if self.failed or self.closed:
@@ -118,7 +118,7 @@ class RenderLink(QtCore.QObject):
             elif msg[0] == "error":
                 print(f"recipe-editor: the 3D render process failed a frame:\n{msg[2]}",
                       file=sys.stderr)
-                target._render_link_lost()
+                target._render_link_lost("the render process failed a frame")
 
     def _start_timed_out(self) -> None:
         if not self.client.ready:
@@ -132,7 +132,7 @@ class RenderLink(QtCore.QObject):
         self.failed = True
         print(f"recipe-editor: {reason}; drawing the 3D view in the editor's process",
               file=sys.stderr)
-        self.close()
+        self.close(reason)
 
     def _live_views(self) -> list[Any]:
         return [v for v in (ref() for ref in list(self._views.values())) if v is not None]

@@ -418,12 +418,15 @@ def own_link_view(qtbot, monkeypatch):
 
 
 def _after_losing_the_process(qtbot, widget, link, frame: float) -> None:
-    """Move to ``frame``: the view must draw it itself, the same pose as ever."""
+    """Move to ``frame``: the view must draw it itself, the same pose as ever, and say so."""
     doc = widget.document
+    said: list[str] = []
+    widget.message.connect(said.append)
     before = widget.render_count
     doc.set_frame(frame)
     _settle(qtbot, widget, before)
     assert widget.renders_in_process and link.failed
+    assert len(said) == 1 and "render process" in said[0], said
     assert _lit_fraction(widget) > 0.01
     np.testing.assert_allclose(widget.joint_positions(), _expected_positions(doc), atol=1e-12)
 
