@@ -76,3 +76,36 @@ def test_a_cancelled_drag_redraws_the_very_same_samples(window, qtbot):
     QTest.mouseRelease(vp, LEFT, NOMOD, start + QPoint(0, -40))
     for avar, values in before.items():
         np.testing.assert_array_equal(editor.curve_data(avar)[1], values)
+
+
+def _painted(widget) -> np.ndarray:
+    from PySide6.QtGui import QImage
+
+    image = widget.grab().toImage().convertToFormat(QImage.Format.Format_RGB888)
+    w, h = image.width(), image.height()
+    rows = np.frombuffer(image.constBits(), np.uint8).reshape(h, image.bytesPerLine())
+    return rows[:, : 3 * w].reshape(h, w, 3).astype(int)
+
+
+def test_mid_drag_the_3d_picture_follows(window, qtbot):
+    """Not just the pose: the pixels the render process sends back change during the drag,
+    before the button is released."""
+    editor, doc, view = window.curve_editor, window.document, window.chain_view
+    vp = editor.plot.viewport()
+    i = _middle_knot(editor)
+    # At the dragged knot's own frame the root (and the tail just behind it) swing most.
+    doc.set_frame(float(round(doc.curve(SOURCE).knots[i].time)))
+    qtbot.waitUntil(lambda: not view.render_pending, timeout=10000)
+    before = _painted(view)
+    start = editor.knot_viewport_pos(SOURCE, i)
+    QTest.mousePress(vp, LEFT, NOMOD, start)
+    for dy in (-40, -90, -140):
+        QTest.mouseMove(vp, start + QPoint(0, dy))
+    count = view.render_count
+    qtbot.waitUntil(lambda: view.render_count > count and not view.render_pending,
+                    timeout=10000)
+    assert doc.session is not None  # still dragging
+    during = _painted(view)
+    changed = (np.abs(during - before).sum(axis=-1) > 30).mean()
+    assert changed > 0.002, changed
+    QTest.mouseRelease(vp, LEFT, NOMOD, start + QPoint(0, -140))
