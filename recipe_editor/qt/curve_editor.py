@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QColor, QIcon, QKeyEvent, QMouseEvent, QPixmap, QPolygonF
+from PySide6.QtGui import QColor, QIcon, QKeyEvent, QMouseEvent, QPalette, QPixmap, QPolygonF
 from PySide6.QtWidgets import (
     QApplication,
     QHBoxLayout,
@@ -37,6 +37,7 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.spline import Interp, Knot, Spline
 from recipe_editor.qt import theme
+from recipe_editor.qt.spinner import Spinner
 
 #: Pixels within which a press picks a knot, a tangent handle or the frame cursor.
 PICK_RADIUS = 7.0
@@ -243,6 +244,23 @@ class _Markers(pg.GraphicsObject):
                 p.drawRect(r)
 
 
+def _key_spin(parent: QWidget, name: str, decimals: int, suffix: str, step: float) -> Spinner:
+    box = Spinner(parent)
+    box.setObjectName(name)
+    box.setRange(-1.0e9, 1.0e9)
+    box.setDecimals(decimals)
+    box.setSuffix(suffix)
+    box.setSingleStep(step)
+    box.setAccelerated(True)
+    box.setKeyboardTracking(False)
+    box.setFocusPolicy(Qt.FocusPolicy.WheelFocus)
+    box.setMinimumWidth(96)
+    box.setAlignment(Qt.AlignmentFlag.AlignRight)
+    box.setEnabled(False)
+    box.setToolTip(f"The selected knot's {name[3:].lower()}: type, spin or wheel")
+    return box
+
+
 class _EscapeFilter(QObject):
     """Application-wide while a drag is on: Escape anywhere cancels it."""
 
@@ -358,10 +376,47 @@ class CurveEditor(QWidget):
         title.setStyleSheet("color: #9a9a9a; padding: 2px 4px;")
         lay.addWidget(title)
         lay.addWidget(self.legend)
+        # The selected knot's time and value as numbers (Maya's stats fields): typed, spun
+        # or wheeled, each run of changes one undo step.
+        self.key_time = _key_spin(self, "keyTime", 2, " f", 1.0)
+        self.key_value = _key_spin(self, "keyValue", 3, "", 0.1)
+        self.key_name = QLabel("no knot selected", self)
+        self.key_name.setObjectName("keyName")
+        key_row = QWidget(self)
+        row = QHBoxLayout(key_row)
+        row.setContentsMargins(4, 1, 4, 1)
+        row.setSpacing(6)
+        row.addWidget(self.key_name)
+        row.addStretch(1)
+        for text, box in (("time", self.key_time), ("value", self.key_value)):
+            label = QLabel(text, key_row)
+            label.setBuddy(box)
+            row.addWidget(label)
+            row.addWidget(box)
+        for w in (self.key_name, *key_row.findChildren(QLabel)):
+            pal = w.palette()
+            pal.setColor(QPalette.ColorRole.WindowText, theme.DIM_TEXT)
+            w.setPalette(pal)
+        self._key_session: Any = None
+        self._key_busy = 0
+        for box in (self.key_time, self.key_value):
+            box.valueChanged.connect(lambda _=0.0: self._key_edit())
+            box.editingFinished.connect(self._end_key_edit)
+        self._key_timer = QTimer(self)
+        self._key_timer.setSingleShot(True)
+        self._key_timer.setInterval(0)
+        self._key_timer.timeout.connect(self._refresh_key_fields)
+        right = QWidget(self)
+        right_lay = QVBoxLayout(right)
+        right_lay.setContentsMargins(0, 0, 0, 0)
+        right_lay.setSpacing(0)
+        right_lay.addWidget(key_row)
+        right_lay.addWidget(self.plot, 1)
+
         splitter = QSplitter(Qt.Orientation.Horizontal, self)
         splitter.setObjectName("curveSplitter")
         splitter.addWidget(left)
-        splitter.addWidget(self.plot)
+        splitter.addWidget(right)
         splitter.setStretchFactor(1, 1)
         splitter.setSizes([170, 900])
         self.splitter = splitter
@@ -740,6 +795,9 @@ class CurveEditor(QWidget):
 
     def _update_selection_items(self) -> None:
         self._validate_selection()
+        # The number fields follow in the next event-loop turn (a drag moves them per event).
+        if not self._key_timer.isActive():
+            self._key_timer.start()
         if self._selected is None:
             self._selected_knot_item.setData([], [])
             self._tangent_lines.setData([], [])
@@ -958,6 +1016,50 @@ class CurveEditor(QWidget):
             if unified:
                 new = new.with_(post_tan_slope=slope)
         self.document.set_knot(press.avar, press.index, new)
+
+    # -------------------------------------------------------- numeric key entry
+    def _refresh_key_fields(self) -> None:
+        """Show the selected knot's time and value (never echoed back as an edit)."""
+        sel = self._selected
+        editable = sel is not None and self.document.is_editable(sel[0])
+        self._key_busy += 1
+        try:
+            for box in (self.key_time, self.key_value):
+                box.setEnabled(editable)
+            if sel is None:
+                self.key_name.setText("no knot selected")
+                for box in (self.key_time, self.key_value):
+                    box.setValue(0.0)
+                return
+            avar, i = sel
+            k = self.document.curve(avar).knots[i]
+            self.key_name.setText(f"{avar}  knot {i}")
+            # A box being typed into keeps what is typed.
+            if not (self.key_time.hasFocus() and self._key_session is not None):
+                self.key_time.setValue(k.time)
+            if not (self.key_value.hasFocus() and self._key_session is not None):
+                self.key_value.setValue(k.value)
+        finally:
+            self._key_busy -= 1
+
+    def _key_edit(self) -> None:
+        if self._key_busy or self._selected is None or self._press is not None:
+            return
+        avar, i = self._selected
+        doc = self.document
+        if self._key_session is None or not self._key_session.active:
+            self._end_foreign_session()
+            self._key_session = doc.begin_spin(f"Move {avar} knot")
+        try:
+            doc.move_knot(avar, i, self.key_time.value(), self.key_value.value())
+        except ValueError as exc:
+            self.message.emit(str(exc))
+
+    def _end_key_edit(self) -> None:
+        session, self._key_session = self._key_session, None
+        if session is not None and session.active:
+            session.finish()
+        self._refresh_key_fields()
 
     def _end_foreign_session(self) -> None:
         """A spinner session left open elsewhere (a spin box still focused) ends here."""

@@ -28,7 +28,6 @@ from PySide6.QtGui import (
     QColor,
     QFontMetrics,
     QKeyEvent,
-    QKeySequence,
     QMouseEvent,
     QPalette,
     QResizeEvent,
@@ -56,6 +55,7 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
 from recipe_editor.qt import theme
+from recipe_editor.qt.spinner import Spinner
 
 COLUMNS = ("Avar", "Scale", "Offset", "Shift", "Fit r²", "Value")
 COL_AVAR, COL_SCALE, COL_OFFSET, COL_SHIFT, COL_FIT, COL_VALUE = range(len(COLUMNS))
@@ -70,20 +70,6 @@ _FIELD_COLUMNS = (("scale", COL_SCALE), ("offset", COL_OFFSET), ("shift", COL_SH
 _RIGHT = Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter
 _SPACE = " "
 _FILTER_TYPES = (("highpass", "high-pass"), ("lowpass", "low-pass"))
-
-
-class Spinner(QDoubleSpinBox):
-    """A spin box that leaves Ctrl+Z / Ctrl+Shift+Z / Ctrl+Y to the document's undo."""
-
-    def event(self, e: QEvent) -> bool:
-        if e.type() == QEvent.Type.ShortcutOverride:
-            assert isinstance(e, QKeyEvent)
-            if (e.matches(QKeySequence.StandardKey.Undo) or e.matches(QKeySequence.StandardKey.Redo)
-                    or (e.key() == Qt.Key.Key_Y
-                        and e.modifiers() == Qt.KeyboardModifier.ControlModifier)):
-                e.ignore()
-                return True
-        return super().event(e)
 
 
 def _see_through(widget: QWidget) -> None:

@@ -235,3 +235,51 @@ def test_legend_ticks_hide_curves_and_target_colours_ramp(window):
                                               window.document.recipe.ingredients[1].targets]]
     window.ingredient_table.select(0)
     assert not editor.is_curve_visible(targets[1])
+
+
+def _type_into(qtbot, window, box, text: str) -> None:
+    """Focus ``box`` with a click, select its text and type ``text`` + Return."""
+    window.activateWindow()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window, timeout=3000)
+    QTest.mouseClick(box.lineEdit(), LEFT, NOMOD, QPoint(5, box.height() // 2))
+    qtbot.waitUntil(box.hasFocus, timeout=2000)
+    box.lineEdit().selectAll()
+    QTest.keyClicks(box.lineEdit(), text)
+    QTest.keyClick(box.lineEdit(), Qt.Key.Key_Return)
+
+
+def test_the_selected_knot_takes_a_typed_time_and_value(window, qtbot):
+    editor, doc = window.curve_editor, window.document
+    assert not editor.key_time.isEnabled() and not editor.key_value.isEnabled()
+    i = _middle_knot(editor)
+    k = doc.curve(SOURCE).knots[i]
+    QTest.mouseClick(editor.plot.viewport(), LEFT, NOMOD, editor.knot_viewport_pos(SOURCE, i))
+    qtbot.waitUntil(lambda: editor.key_value.isEnabled()
+                    and editor.key_value.value() == pytest.approx(k.value, abs=1e-3),
+                    timeout=2000)
+    assert editor.key_time.value() == pytest.approx(k.time, abs=1e-2)
+    target_before = editor.curve_data(_target(window))[1]
+
+    _type_into(qtbot, window, editor.key_value, "12.5")
+    assert doc.curve(SOURCE).knots[i].value == 12.5
+    assert doc.curve(SOURCE).knots[i].time == k.time
+    assert not np.allclose(editor.curve_data(_target(window))[1], target_before)
+    assert doc.undo_text == f"Move {SOURCE} knot"
+
+    # A time past the next knot stops just before it, and the field shows where it went.
+    nxt = doc.curve(SOURCE).knots[i + 1].time
+    _type_into(qtbot, window, editor.key_time, f"{nxt + 50:.2f}")
+    placed = doc.curve(SOURCE).knots[i].time
+    assert k.time < placed < nxt
+    qtbot.waitUntil(lambda: editor.key_time.value() == pytest.approx(placed, abs=1e-2),
+                    timeout=2000)
+
+    # Each typed entry is one undo step.
+    doc.undo()
+    assert doc.curve(SOURCE).knots[i].time == k.time
+    assert doc.curve(SOURCE).knots[i].value == 12.5
+    doc.undo()
+    assert doc.curve(SOURCE).knots[i] == k
+    np.testing.assert_allclose(editor.curve_data(_target(window))[1], target_before)
+    qtbot.waitUntil(lambda: editor.key_value.value() == pytest.approx(k.value, abs=1e-3),
+                    timeout=2000)
