@@ -256,6 +256,8 @@ def _key_spin(parent: QWidget, name: str, decimals: int, suffix: str, step: floa
     box.setFocusPolicy(Qt.FocusPolicy.WheelFocus)
     box.setMinimumWidth(96)
     box.setAlignment(Qt.AlignmentFlag.AlignRight)
+    box.setSpecialValueText("—")
+    box.setValue(box.minimum())
     box.setEnabled(False)
     box.setToolTip(f"The selected knot's {name[3:].lower()}: type, spin or wheel")
     return box
@@ -1029,7 +1031,7 @@ class CurveEditor(QWidget):
             if sel is None:
                 self.key_name.setText("no knot selected")
                 for box in (self.key_time, self.key_value):
-                    box.setValue(0.0)
+                    box.setValue(box.minimum())  # shows the special value: blank
                 return
             avar, i = sel
             k = self.document.curve(avar).knots[i]
