@@ -642,17 +642,28 @@ class MainWindow(QMainWindow):
         """Write the recipe JSON to ``path`` (atomically); True on success."""
         from recipe_editor.io.recipe_json import save_recipe
 
-        self.commit_pending()
         path = str(path)
-        try:
-            save_recipe(self.document.recipe, path)
-        except Exception as exc:  # a failed save must never take the editor down
-            QMessageBox.critical(self, "Could not save the recipe", f"{path}: {exc}")
+        if not self._write("Could not save the recipe", path,
+                           lambda: save_recipe(self.document.recipe, path)):
             return False
         self.document.recipe_path = path
         self._saved_recipe = self.document.recipe
         self._mark_saved_if_clean()
         self.show_message(f"saved {Path(path).name}")
+        return True
+
+    def _write(self, title: str, path: str, write: Any) -> bool:
+        """Settle the document, then ``write()``; a failure is shown under ``title`` (every
+        problem a loader-style refusal names, else the error) and gives False."""
+        self.commit_pending()
+        try:
+            write()
+        except LoadError as exc:
+            QMessageBox.critical(self, title, _problems_text(exc.problems))
+            return False
+        except Exception as exc:  # a failed save must never take the editor down
+            QMessageBox.critical(self, title, f"{path}: {exc}")
+            return False
         return True
 
     def save_shot(self) -> bool:
@@ -678,16 +689,10 @@ class MainWindow(QMainWindow):
         opening it again brings the same recipe; True on success."""
         from recipe_editor.io.shots import save_shot
 
-        self.commit_pending()
         path = str(path)
         shot = self.document.shot
-        try:
-            save_shot(_with_recipe_reference(shot, path, self.document.recipe_path), path)
-        except LoadError as exc:
-            QMessageBox.critical(self, "Could not save the shot", _problems_text(exc.problems))
-            return False
-        except Exception as exc:  # a failed save must never take the editor down
-            QMessageBox.critical(self, "Could not save the shot", f"{path}: {exc}")
+        if not self._write("Could not save the shot", path, lambda: save_shot(
+                _with_recipe_reference(shot, path, self.document.recipe_path), path)):
             return False
         self.document.shot_path = path
         self._saved_shot = shot
@@ -710,15 +715,9 @@ class MainWindow(QMainWindow):
         """Write ``document.applied_shot()`` to ``path``; the shot's edits count as saved."""
         from recipe_editor.io.shots import save_shot
 
-        self.commit_pending()
         path = str(path)
-        try:
-            save_shot(self.document.applied_shot(), path)
-        except LoadError as exc:
-            QMessageBox.critical(self, "Could not export the shot", _problems_text(exc.problems))
-            return False
-        except Exception as exc:  # nor a failed export
-            QMessageBox.critical(self, "Could not export the shot", f"{path}: {exc}")
+        if not self._write("Could not export the shot", path,
+                           lambda: save_shot(self.document.applied_shot(), path)):
             return False
         self._saved_shot = self.document.shot
         self._mark_saved_if_clean()

@@ -181,3 +181,17 @@ def test_save_in_the_close_prompt_writes_the_edited_shot(make_window, tmp_path):
     window.close()
     assert seen and "source curves" in seen[0] and not window.isVisible()
     assert load_shot(shot_path).avars["root.rz"] == edited
+
+
+def test_a_failed_save_says_why_and_keeps_the_changes_unsaved(window, tmp_path):
+    doc = window.document
+    knot = doc.curve("root.rz").knots[4]
+    doc.move_knot("root.rz", 4, knot.time, knot.value + 1.0)
+    seen: list[str] = []
+    answer_modal(QMessageBox.StandardButton.Ok, seen)
+    assert not window.save_shot_to(tmp_path / "shot.txt")  # no writer for that extension
+    assert seen and "shot.txt" in seen[0]
+    answer_modal(QMessageBox.StandardButton.Ok, seen)
+    assert not window.save_recipe_to(tmp_path)  # a folder, not a file
+    assert len(seen) == 2 and str(tmp_path) in seen[1]
+    assert window.isWindowModified()
