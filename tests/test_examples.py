@@ -20,6 +20,7 @@ from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.rig_json import find_rig
 from recipe_editor.io.shots import load_shot
 from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT, EXAMPLE_SHOTS, RESOURCES
+from tests.close import assert_json_files_close
 
 
 def _make_examples() -> ModuleType:
@@ -175,8 +176,8 @@ def test_make_examples_regenerates_the_committed_files(tmp_path: Path) -> None:
         rel = path.relative_to(tmp_path)
         committed = (EXAMPLE_SHOTS / rel.relative_to("shots") if rel.parts[0] == "shots"
                      else RESOURCES / rel.relative_to("resources"))
-        assert path.read_bytes() == committed.read_bytes(), f"{committed} is stale: rerun " \
-            "example_shots/make_examples.py"
+        # Regenerated numbers may differ in the last bits on another CPU (tests/close.py).
+        assert_json_files_close(path, committed)
 
 
 REAL_CHAINS = Path(__file__).parent / "data" / "real-chains"

@@ -25,9 +25,10 @@ from recipe_editor.core.shot import Shot
 from recipe_editor.core.spline import ExtrapMode, Extrapolation, Spline
 from recipe_editor.io.csv_import import load_csv_shot
 from recipe_editor.io.recipe_json import load_recipe
-from recipe_editor.io.shot_json import dump_shot
+from recipe_editor.io.shot_json import shot_to_json
 from recipe_editor.io.shots import load_shot, save_shot
 from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
+from tests.close import assert_json_close, assert_json_files_close
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "real-chains"
 MANIFEST = json.loads((DATA / "manifest.json").read_text())
@@ -212,15 +213,16 @@ def write_example() -> None:
 
 
 def test_the_bundled_example_shot_is_what_the_clip_makes() -> None:
-    assert load_shot(EXAMPLE_SHOT) == fox_example_shot()
-    assert dump_shot(fox_example_shot()) == EXAMPLE_SHOT.read_text()
+    # The root is a least-squares fit: its slopes differ in the last bits across CPUs.
+    assert_json_close(shot_to_json(fox_example_shot()), shot_to_json(load_shot(EXAMPLE_SHOT)),
+                      "the bundled fox example is stale")
 
 
 def test_the_bundled_recipe_is_what_extract_makes_from_the_example(tmp_path: Path) -> None:
     out = tmp_path / "r.json"
     assert cli_main(["extract", str(EXAMPLE_SHOT), "--source", "Tail2.rz", "--targets",
                      ",".join(EXAMPLE_TARGETS), "-o", str(out)]) == 0
-    assert out.read_text() == EXAMPLE_RECIPE.read_text()
+    assert_json_files_close(out, EXAMPLE_RECIPE)
     recipe = load_recipe(EXAMPLE_RECIPE)
     assert recipe.metadata["licence"] == "CC0-1.0"
     assert "Quaternius" in recipe.metadata["attribution"]
