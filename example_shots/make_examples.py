@@ -409,7 +409,7 @@ def _chain_rig(character: str, joints: Sequence[str], lengths: Sequence[float],
                          "pose is straight"})
 
 
-#: Rigs for the characters of /work/shared/data/real-chains (README there: provenance and
+#: Rigs for the characters of tests/data/real-chains (README there: provenance and
 #: licences), so a shot imported from those CSVs can be posed: the chains' joint names as the
 #: CSV headers spell them, with the static leading joint the CSVs leave out.
 def real_chain_rigs() -> list[Rig]:

@@ -67,7 +67,7 @@ def _auto_eased(times: list[float], values: list[float], pre: Extrapolation,
 
 
 # Quaternius "Ultimate Animated Animal Pack", fox left ear (Ear2.L.rx), Gallop,
-# 30 fps, CC0 1.0 -- from /work/shared/data/real-chains/qfox_earL_Gallop.csv.
+# 30 fps, CC0 1.0 -- from tests/data/real-chains/qfox_earL_Gallop.csv.
 _FOX_EAR_GALLOP = [
     -0.0, -0.8945, -3.4160, -6.6547, -9.1746, -10.0681, -9.4472, -7.6385, -5.0355,
     -2.4317, -0.6215, 0.0, -0.0, -0.0, -0.0, 0.0, 0.0,

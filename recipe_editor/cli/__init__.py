@@ -1,4 +1,4 @@
-"""The ``recipe-editor`` command line (``../shared/spec/cli.md``, version 1).
+"""The ``recipe-editor`` command line (``docs/spec/cli.md``, version 1).
 
 ``main(argv)`` is what the console script and the tests call.  Each command
 lives in its own module ``recipe_editor.cli.cmd_<name>`` with a

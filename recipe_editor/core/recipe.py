@@ -1,6 +1,6 @@
 """Applying a recipe: every target becomes a regular keyframe spline.
 
-For every target of an ingredient (``../shared/spec/recipe-format.md``)::
+For every target of an ingredient (``docs/spec/recipe-format.md``)::
 
     target(t) = scale * F(source)(t - shift) + offset
 

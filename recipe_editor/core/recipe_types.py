@@ -1,6 +1,6 @@
 """Recipe, Ingredient, Target: the immutable values a recipe file holds.
 
-Meaning (``../shared/spec/recipe-format.md``), for every target::
+Meaning (``docs/spec/recipe-format.md``), for every target::
 
     target(t) = scale * F(source)(t - shift) + offset
 """
@@ -13,7 +13,7 @@ from typing import Any, Literal
 FilterType = Literal["highpass", "lowpass"]
 
 #: The largest |scale|, |offset| and |shift| a recipe file may hold (the JSON Schema in
-#: resources/schemas/recipe-v1.schema.json says the same; docs/recipe-format-notes.md why).
+#: resources/schemas/recipe-v1.schema.json says the same; docs/spec/recipe-format.md why).
 SCALE_LIMIT = 1e6
 OFFSET_LIMIT = 1e9
 SHIFT_LIMIT = 1e6

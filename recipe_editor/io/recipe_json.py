@@ -1,4 +1,4 @@
-"""Recipe files: JSON version 1 (shared spec ``recipe-format.md``, ``docs/recipe-format-notes.md``).
+"""Recipe files: JSON version 1 (``docs/spec/recipe-format.md``).
 
 Loading checks, in order: size and strict JSON (:mod:`recipe_editor.io.jsonload`),
 ``format`` and ``version`` (older versions are upgraded through :data:`UPGRADES`,

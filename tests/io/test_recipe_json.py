@@ -425,12 +425,14 @@ def test_semantic_rules_are_the_loaders_alone(name: str) -> None:
     assert not _loader_ok(doc)
 
 
-def test_the_notes_show_the_spec_example_as_saved() -> None:
+def test_the_spec_copy_holds_the_example_and_its_saved_form() -> None:
     import re
 
     from recipe_editor.resources import PROJECT_ROOT
 
-    notes = (PROJECT_ROOT / "docs" / "recipe-format-notes.md").read_text(encoding="utf-8")
-    block = re.search(r"```json\n(.*?)```", notes, re.DOTALL)
-    assert block
-    assert dump_recipe(recipe_from_json(spec_doc(), "x")) == block.group(1)
+    spec = (PROJECT_ROOT / "docs" / "spec" / "recipe-format.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```json\n(.*?)```", spec, re.DOTALL)
+    # The contract's own example first, then the notes' "as saved" form of it.
+    assert len(blocks) == 2
+    assert blocks[0] == SPEC_EXAMPLE
+    assert dump_recipe(recipe_from_json(spec_doc(), "x")) == blocks[1]
