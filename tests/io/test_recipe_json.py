@@ -428,9 +428,8 @@ def test_semantic_rules_are_the_loaders_alone(name: str) -> None:
 def test_the_spec_copy_holds_the_example_and_its_saved_form() -> None:
     import re
 
-    from recipe_editor.resources import PROJECT_ROOT
-
-    spec = (PROJECT_ROOT / "docs" / "spec" / "recipe-format.md").read_text(encoding="utf-8")
+    spec_path = Path(__file__).resolve().parents[2] / "docs" / "spec" / "recipe-format.md"
+    spec = spec_path.read_text(encoding="utf-8")
     blocks = re.findall(r"```json\n(.*?)```", spec, re.DOTALL)
     # The contract's own example first, then the notes' "as saved" form of it.
     assert len(blocks) == 2

@@ -25,15 +25,18 @@ from recipe_editor.io.shot_json import (
     shot_to_json,
 )
 from recipe_editor.io.shots import load_shot, save_shot
-from recipe_editor.resources import EXAMPLE_SHOTS, PROJECT_ROOT
+from recipe_editor.resources import EXAMPLE_SHOTS
 from tests.museum import MUSEUM
+
+#: The project's docs folder (in the checkout; the tests check the docs against the code).
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 EXAMPLES = sorted(EXAMPLE_SHOTS.glob("*.json"))
 
 
 def doc_example() -> dict[str, Any]:
     """The example in docs/shot-format.md, parsed from the document itself."""
-    text = (PROJECT_ROOT / "docs" / "shot-format.md").read_text(encoding="utf-8")
+    text = (DOCS / "shot-format.md").read_text(encoding="utf-8")
     block = re.search(r"```json\n(.*?)```", text, re.DOTALL)
     assert block, "docs/shot-format.md lost its example"
     return json.loads(block.group(1))
@@ -312,7 +315,7 @@ def test_a_save_that_could_not_be_loaded_again_is_refused(tmp_path: Path,
 
 
 def test_the_documented_example_is_exactly_what_the_editor_saves() -> None:
-    text = (PROJECT_ROOT / "docs" / "shot-format.md").read_text(encoding="utf-8")
+    text = (DOCS / "shot-format.md").read_text(encoding="utf-8")
     block = re.search(r"```json\n(.*?)```", text, re.DOTALL)
     assert block
     assert dump_shot(shot_from_json(doc_example(), "x")) == block.group(1)
