@@ -52,8 +52,11 @@ def test_the_wheel_carries_every_module_and_every_bundled_file(wheel: Path) -> N
     for package, folder in DATA_PACKAGES.items():
         inside = package.replace(".", "/")
         want |= {f"{inside}/{p.relative_to(ROOT / folder).as_posix()}"
-                 for p in (ROOT / folder).rglob("*") if p.suffix in {".py", ".json"}}
-    assert want - names == set()
+                 for p in (ROOT / folder).rglob("*")
+                 if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"}
+    missing = want - names
+    assert not missing, f"not in the wheel (add them to package-data in pyproject.toml): " \
+        f"{sorted(missing)[:10]}"
     assert not [n for n in names if n.startswith("tests/")]
 
 
