@@ -42,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="output shot (.json, .usda, .usdc, .usd); "
                    "a folder when several shots are given")
+    _usd_layout_option(a)
 
     e = sub.add_parser("extract", help="extract a one-ingredient recipe from example shots")
     e.add_argument("shots", nargs="+", metavar="SHOT")
@@ -65,7 +66,15 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("convert", help="convert a shot between JSON and OpenUSD")
     c.add_argument("input", metavar="IN")
     c.add_argument("output", metavar="OUT")
+    _usd_layout_option(c)
     return p
+
+
+def _usd_layout_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--usd-layout", choices=["joints", "avars"], default=None,
+                        help="OpenUSD output: the rig's joints as animated Xforms (default "
+                        "for a shot with a rig) or one attribute per avar (default without "
+                        "a rig)")
 
 
 def main(argv: list[str] | None = None) -> int:

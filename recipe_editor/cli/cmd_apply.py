@@ -48,11 +48,13 @@ def run(args: argparse.Namespace) -> int:
     for shot_path, out_path in progress(list(zip(args.shots, outputs, strict=True)), "apply"):
         try:
             shot = load_shot(shot_path)
-            save_shot(applied_shot(recipe, shot), out_path)
+            save_shot(applied_shot(recipe, shot), out_path, usd_layout=args.usd_layout)
         except LoadError as exc:
             problems.extend(exc.problems)
         except RecipeError as exc:
             problems.append(Problem(shot_path, "", f"cannot apply {args.recipe}: {exc}"))
         except OSError as exc:
             problems.append(Problem(str(out_path), "", f"cannot write: {exc.strerror or exc}"))
+        except ValueError as exc:  # e.g. a USD layout that needs a rig the shot has not
+            problems.append(Problem(str(out_path), "", str(exc)))
     return fail_with_problems(problems) if problems else 0

@@ -20,7 +20,7 @@ def run(args: argparse.Namespace) -> int:
             return 2
     shot = load_shot(args.input)
     try:
-        save_shot(shot, args.output)
+        save_shot(shot, args.output, usd_layout=args.usd_layout)
     except OSError as exc:
         return fail_with_problems([Problem(args.output, "", f"cannot write: "
                                            f"{exc.strerror or exc}")])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from recipe_editor.core.rig import Rig
 from recipe_editor.core.shot import Shot
 from recipe_editor.io.errors import LoadError, Problem
 
@@ -41,8 +42,12 @@ def load_shot(path: str | os.PathLike[str]) -> Shot:
     raise LoadError(_unknown(path))
 
 
-def save_shot(shot: Shot, path: str | os.PathLike[str]) -> None:
-    """Write ``shot`` as JSON or OpenUSD by extension, atomically; unknown ones: LoadError."""
+def save_shot(shot: Shot, path: str | os.PathLike[str], *, usd_layout: str | None = None,
+              rig: Rig | None = None) -> None:
+    """Write ``shot`` as JSON or OpenUSD by extension, atomically; unknown ones: LoadError.
+
+    ``usd_layout`` and ``rig`` go to :func:`recipe_editor.io.usd.write_usd` for OpenUSD.
+    """
     suffix = _suffix(path)
     if suffix in JSON_SUFFIXES:
         from recipe_editor.io.shot_json import save_shot_json
@@ -51,6 +56,6 @@ def save_shot(shot: Shot, path: str | os.PathLike[str]) -> None:
     elif suffix in USD_SUFFIXES:
         from recipe_editor.io.usd import write_usd
 
-        write_usd(shot, path)
+        write_usd(shot, path, layout=usd_layout, rig=rig)
     else:
         raise LoadError(_unknown(path))

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from recipe_editor.core.rig import Rig
 from recipe_editor.core.shot import BakedAvar, Shot
 from recipe_editor.core.spline import Interp, Spline
 from recipe_editor.io.atomic import atomic_write_via
@@ -29,6 +30,8 @@ from recipe_editor.io.errors import LoadError, Problem
 
 #: Key of our dictionary in the layer's customLayerData.
 CUSTOM_KEY = "recipe_editor"
+#: customData of an attribute holding a spline without knots (its JSON, as in a shot file).
+EMPTY_SPLINE_KEY = f"{CUSTOM_KEY}:empty_spline"
 #: Default prim name when the shot has no (nameable) character.
 FALLBACK_ROOT = "character"
 
@@ -75,19 +78,53 @@ def _split_avar(name: str) -> tuple[list[str], str]:
 # ---------------------------------------------------------------- writing
 
 
-def write_usd(shot: Shot, path: str | os.PathLike[str]) -> None:
+#: The layouts :func:`write_usd` writes (``docs/spec/interchange.md`` §2, §3).
+LAYOUTS = ("joints", "avars")
+
+
+def write_usd(shot: Shot, path: str | os.PathLike[str], *, layout: str | None = None,
+              rig: Rig | None = None) -> None:
     """Write ``shot`` as an OpenUSD stage, format by extension, atomically.
 
-    Raises ``ValueError`` for an avar name that is not ``joint.attr``, or for a shot the
-    readers would refuse (a value outside the format's ranges), writing nothing.
+    ``layout`` is ``"joints"`` (the joint layout: nested ``Xform`` joints whose xform ops
+    carry the avars) or ``"avars"`` (one attribute per avar); ``None`` picks ``"joints"``
+    when the shot has a rig (``rig``, else the bundled rig its ``character`` names) and
+    ``"avars"`` otherwise. Raises
+    ``ValueError`` for an avar name that is not ``joint.attr``, a layout that needs a rig
+    without one, or a shot the readers would refuse (a value outside the format's ranges),
+    writing nothing.
     """
-    from pxr import Sdf, Usd, Vt
-
     from recipe_editor.io.shot_json import check_loadable_shot, shot_to_json
-    from recipe_editor.io.ts_convert import to_ts
 
+    if layout is not None and layout not in LAYOUTS:
+        raise ValueError(f"unknown USD layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     check_loadable_shot(shot_to_json(shot), path)
+    if layout != "avars" and rig is None:
+        from recipe_editor.io.rig_json import find_rig
+
+        rig = find_rig(shot.character)
+    if layout is None:
+        layout = "avars" if rig is None else "joints"
+    if rig is None and layout != "avars":
+        raise ValueError(f"the {layout!r} USD layout needs the shot's rig, and shot character "
+                         f"{shot.character!r} names none")
     suffix = Path(path).suffix.lower()
+    layer, stage, root = new_shot_stage(shot, suffix)
+    if rig is not None and layout == "joints":
+        from recipe_editor.io.usd_layout import write_joint_layout
+
+        write_joint_layout(stage, root, shot, rig)
+    else:
+        for name, avar in shot.avars.items():
+            author_avar_attribute(stage, root.GetPath(), name, avar)
+    set_layer_data(layer, shot, layout)
+    atomic_write_via(path, lambda tmp: _export(layer, tmp), suffix=suffix)
+
+
+def new_shot_stage(shot: Shot, suffix: str) -> tuple[Any, Any, Any]:
+    """An anonymous layer, its stage and the default prim (the character), timed as ``shot``."""
+    from pxr import Sdf, Usd
+
     layer = Sdf.Layer.CreateAnonymous(f"shot{suffix}")
     stage = Usd.Stage.Open(layer)
     root_name = joint_to_prim_name(shot.character) if shot.character else FALLBACK_ROOT
@@ -97,34 +134,68 @@ def write_usd(shot: Shot, path: str | os.PathLike[str]) -> None:
     stage.SetFramesPerSecond(float(shot.fps))
     stage.SetStartTimeCode(float(shot.start))
     stage.SetEndTimeCode(float(shot.end))
-    for name, avar in shot.avars.items():
-        segments, attr_name = _split_avar(name)
-        prim_path = root.GetPath()
-        for seg in segments:
-            prim_path = prim_path.AppendChild(joint_to_prim_name(seg))
-        prim = stage.DefinePrim(prim_path)
-        attr = prim.CreateAttribute(attr_name, Sdf.ValueTypeNames.Double, custom=True)
-        if isinstance(avar, BakedAvar):
-            # Straight to the layer: 2-3x faster than attr.Set for a million samples.
-            attr_path = attr.GetPath()
-            with Sdf.ChangeBlock():
-                for t, v in zip(avar.times.tolist(), avar.values.tolist(), strict=True):
-                    layer.SetTimeSample(attr_path, t, v)
-        else:
-            attr.SetSpline(to_ts(avar))
-            hidden = _hidden_tangents(avar)
-            if hidden:
-                attr.SetCustomDataByKey(f"{CUSTOM_KEY}:tangents", json.dumps(hidden))
+    return layer, stage, root
+
+
+def avar_prim_path(root_path: Any, name: str) -> tuple[Any, str]:
+    """Where the version-1 layout keeps avar ``name``: its prim path and attribute name."""
+    segments, attr_name = _split_avar(name)
+    prim_path = root_path
+    for seg in segments:
+        prim_path = prim_path.AppendChild(joint_to_prim_name(seg))
+    return prim_path, attr_name
+
+
+def author_avar_attribute(stage: Any, root_path: Any, name: str, avar: Spline | BakedAvar) -> None:
+    """Avar ``name`` as a custom ``double`` attribute under ``root_path`` (version-1 layout)."""
+    from pxr import Sdf
+
+    prim_path, attr_name = avar_prim_path(root_path, name)
+    prim = stage.GetPrimAtPath(prim_path) or stage.DefinePrim(prim_path)
+    attr = prim.CreateAttribute(attr_name, Sdf.ValueTypeNames.Double, custom=True)
+    author_avar(attr, avar)
+
+
+def author_avar(attr: Any, avar: Spline | BakedAvar) -> None:
+    """``avar`` on ``attr`` (a ``double``): a spline knot for knot, or time samples."""
+    from pxr import Sdf
+
+    from recipe_editor.io.ts_convert import to_ts
+
+    if isinstance(avar, BakedAvar):
+        # Straight to the layer: 2-3x faster than attr.Set for a million samples.
+        layer = attr.GetStage().GetEditTarget().GetLayer()
+        attr_path = attr.GetPath()
+        with Sdf.ChangeBlock():
+            for t, v in zip(avar.times.tolist(), avar.values.tolist(), strict=True):
+                layer.SetTimeSample(attr_path, t, v)
+    elif not avar.knots:
+        # OpenUSD before 26 cannot parse the text of a spline without knots (Blender 5.0
+        # ships 25.08): keep what the spline holds, its extrapolation, in customData.
+        from recipe_editor.io.shot_json import spline_to_json
+
+        attr.SetCustomDataByKey(EMPTY_SPLINE_KEY, json.dumps(spline_to_json(avar)))
+    else:
+        attr.SetSpline(to_ts(avar))
+        hidden = _hidden_tangents(avar)
+        if hidden:
+            attr.SetCustomDataByKey(f"{CUSTOM_KEY}:tangents", json.dumps(hidden))
+
+
+def set_layer_data(layer: Any, shot: Shot, layout: str) -> None:
+    """What a shot holds beyond its avars, in ``customLayerData`` (name, loop, order, ...)."""
+    from pxr import Vt
+
     layer.customLayerData = {CUSTOM_KEY: {
         "format": "animation-shot",
         "version": 1,
+        "layout": layout,
         "name": shot.name,
         "character": shot.character,
         "loop": bool(shot.loop),
         "avars": Vt.StringArray(list(shot.avars)),
         "metadata_json": json.dumps(shot.metadata, ensure_ascii=False, allow_nan=False),
     }}
-    atomic_write_via(path, lambda tmp: _export(layer, tmp), suffix=suffix)
 
 
 def _export(layer: Any, tmp: str) -> None:
@@ -265,7 +336,10 @@ def _read_usd(path: str | os.PathLike[str]) -> Shot:
                                 "live under it; set defaultPrim in the layer metadata)"))
     problems: list[Problem] = []
     info = _custom_info(stage, file, problems)
-    found = _collect_avars(root, file, problems)
+    from recipe_editor.io.usd_layout import collect_joint_avars, has_joint_layout
+
+    found = (collect_joint_avars(root, file, problems) if has_joint_layout(root)
+             else _collect_avars(root, file, problems))
     order = info.get("avars")
     avars: dict[str, Spline | BakedAvar] = {}
     if order is not None:
@@ -366,8 +440,6 @@ def _collect_avars(root: Any, file: str, problems: list[Problem]) -> dict[str, S
     """Every avar under ``root``: attributes holding a spline, time samples, or declared double."""
     from pxr import Usd
 
-    from recipe_editor.io.ts_convert import from_ts
-
     found: dict[str, Spline | BakedAvar] = {}
     root_path = root.GetPath()
     for prim in Usd.PrimRange(root):
@@ -375,45 +447,70 @@ def _collect_avars(root: Any, file: str, problems: list[Problem]) -> dict[str, S
             continue
         rel = prim.GetPath().MakeRelativePath(root_path).pathString.split("/")
         joint = "/".join(prim_name_to_joint(s) for s in rel)
-        for attr in prim.GetAuthoredAttributes():
-            has_spline = attr.HasSpline()
-            n_samples = attr.GetNumTimeSamples()
-            type_name = str(attr.GetTypeName())
-            if not has_spline and n_samples == 0 and not (attr.IsCustom() and
-                                                          type_name == "double"):
-                continue
-            where = str(attr.GetPath())
-            if type_name != "double":
-                problems.append(Problem(file, where, f"attribute is {type_name}; an avar must be "
-                                        "a double"))
-                continue
-            name = f"{joint}.{attr.GetName()}"
-            if has_spline:
-                try:
-                    spline = from_ts(attr.GetSpline())
-                    hidden = attr.GetCustomDataByKey(f"{CUSTOM_KEY}:tangents")
-                    if hidden is not None:
-                        spline = _restore_tangents(spline, json.loads(str(hidden)))
-                    bad = _spline_out_of_range(spline)
-                    if bad:
-                        problems.append(Problem(file, where, bad))
-                        continue
-                    found[name] = spline
-                except (ValueError, TypeError, OverflowError) as exc:
-                    problems.append(Problem(file, where, f"spline cannot be read: {exc}"))
-            else:
-                times = np.asarray(attr.GetTimeSamples(), dtype=float)
-                values = np.asarray([attr.Get(t) for t in times.tolist()], dtype=float)
-                if not np.all(np.isfinite(values)):
-                    problems.append(Problem(file, where, "a time sample is not a finite number"))
-                    continue
-                bad = (_out_of_range("sample time", times, "time")
-                       or _out_of_range("sample value", values, "value"))
-                if bad:
-                    problems.append(Problem(file, where, bad))
-                    continue
-                found[name] = BakedAvar(times, values)
+        collect_attributes(prim, joint, file, problems, found)
     return found
+
+
+def collect_attributes(prim: Any, joint: str, file: str, problems: list[Problem],
+                       found: dict[str, Spline | BakedAvar], *, custom_only: bool = False) -> None:
+    """The avars ``prim``'s own attributes hold (version-1 rules) into ``found`` as ``joint.attr``;
+    ``custom_only`` leaves out schema attributes (a joint's xform ops)."""
+    for attr in prim.GetAuthoredAttributes():
+        if custom_only and not attr.IsCustom():
+            continue
+        if not attr.HasSpline() and attr.GetNumTimeSamples() == 0 and not (
+                attr.IsCustom() and str(attr.GetTypeName()) == "double"):
+            continue
+        avar = read_avar(attr, file, problems)
+        if avar is not None:
+            found[f"{joint}.{attr.GetName()}"] = avar
+
+
+def read_avar(attr: Any, file: str, problems: list[Problem]) -> Spline | BakedAvar | None:
+    """The avar ``attr`` holds (its spline, else its time samples), or ``None`` with a problem."""
+    from recipe_editor.io.ts_convert import from_ts
+
+    where = str(attr.GetPath())
+    type_name = str(attr.GetTypeName())
+    if type_name != "double":
+        problems.append(Problem(file, where, f"attribute is {type_name}; an avar must be "
+                                "a double"))
+        return None
+    empty = attr.GetCustomDataByKey(EMPTY_SPLINE_KEY)
+    if empty is not None and not attr.HasSpline():
+        from recipe_editor.io.shot_json import _spline as spline_from_json
+
+        try:
+            obj = json.loads(str(empty))
+            return spline_from_json({**obj, "knots": []})
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
+            problems.append(Problem(file, where, f"{EMPTY_SPLINE_KEY} cannot be read: {exc}"))
+            return None
+    if attr.HasSpline():
+        try:
+            spline = from_ts(attr.GetSpline())
+            hidden = attr.GetCustomDataByKey(f"{CUSTOM_KEY}:tangents")
+            if hidden is not None:
+                spline = _restore_tangents(spline, json.loads(str(hidden)))
+        except (ValueError, TypeError, OverflowError) as exc:
+            problems.append(Problem(file, where, f"spline cannot be read: {exc}"))
+            return None
+        bad = _spline_out_of_range(spline)
+        if bad:
+            problems.append(Problem(file, where, bad))
+            return None
+        return spline
+    times = np.asarray(attr.GetTimeSamples(), dtype=float)
+    values = np.asarray([attr.Get(t) for t in times.tolist()], dtype=float)
+    if not np.all(np.isfinite(values)):
+        problems.append(Problem(file, where, "a time sample is not a finite number"))
+        return None
+    bad = (_out_of_range("sample time", times, "time")
+           or _out_of_range("sample value", values, "value"))
+    if bad:
+        problems.append(Problem(file, where, bad))
+        return None
+    return BakedAvar(times, values)
 
 
 def _out_of_range(label: str, values: Any, defname: str) -> str | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -78,3 +79,28 @@ def test_through_a_real_subprocess(shot_json: Path, tmp_path: Path) -> None:
                          text=True, timeout=120, check=False)
     assert (run.returncode, run.stdout, run.stderr) == (0, "", "")
     assert load_shot(usd) == museum_shot()
+
+
+@pytest.mark.parametrize("layout", ["joints", "avars"])
+def test_usd_layout_picks_the_layout(tmp_path: Path, layout: str) -> None:
+    from pxr import Sdf
+
+    from recipe_editor.resources import EXAMPLE_SHOTS
+
+    src = EXAMPLE_SHOTS / "dino_tail_walk.json"
+    out = tmp_path / "dino.usda"
+    assert main(["convert", str(src), str(out), "--usd-layout", layout]) == 0
+    data = Sdf.Layer.OpenAsAnonymous(str(out)).customLayerData["recipe_editor"]
+    assert data["layout"] == layout
+    assert load_shot(out) == load_shot(src)
+
+
+def test_the_joint_layout_without_a_rig_is_one_line(shot_json: Path, tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    nobody = tmp_path / "nobody.json"
+    save_shot_json(dataclasses.replace(museum_shot(), character="no_such_rig"), nobody)
+    out = tmp_path / "o.usda"
+    assert main(["convert", str(nobody), str(out), "--usd-layout", "joints"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "needs the shot's rig" in err[0] and str(out) in err[0]
+    assert not out.exists()

@@ -1,0 +1,182 @@
+"""The USD joint layout (``docs/spec/interchange.md`` §3): a shot with a rig as animated joints.
+
+Every joint of the rig is an ``Xform`` prim, nested as the rig's hierarchy under the stage's
+default prim (the character, also an ``Xform``). Its local transform is
+``T(offset + t) * R_rest * Rz * Ry * Rx``, written as the xform ops
+
+    xformOp:translate:rest, xformOp:translateX/Y/Z, xformOp:orient:rest, xformOp:rotateZ/Y/X
+
+where the channel ops are present only for the avars the shot has. A keyframed avar is its
+op's spline (knot for knot), a baked one its time samples, so any tool that evaluates
+``UsdGeomXformable`` at a time code poses the character with no knowledge of Recipe Editor.
+Avars that are no transform channel of a rig joint keep the version-1 layout: a custom
+``double`` attribute on the joint prim, or on a prim at the avar's own path when the rig
+has no such joint.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from recipe_editor.core.rig import Joint, Rig, euler_matrices
+from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.spline import Spline
+from recipe_editor.io.errors import Problem
+from recipe_editor.io.usd import (
+    author_avar,
+    author_avar_attribute,
+    avar_prim_path,
+    collect_attributes,
+    joint_to_prim_name,
+    prim_name_to_joint,
+    read_avar,
+)
+
+REST_TRANSLATE = "xformOp:translate:rest"
+REST_ORIENT = "xformOp:orient:rest"
+#: Channel -> the op attribute carrying it.
+CHANNEL_OPS = {
+    "tx": "xformOp:translateX", "ty": "xformOp:translateY", "tz": "xformOp:translateZ",
+    "rz": "xformOp:rotateZ", "ry": "xformOp:rotateY", "rx": "xformOp:rotateX",
+}
+OP_CHANNELS = {op: c for c, op in CHANNEL_OPS.items()}
+_TRANSLATE_ORDER = ("tx", "ty", "tz")
+_ROTATE_ORDER = ("rz", "ry", "rx")
+
+
+def rest_quaternion(joint: Joint) -> tuple[float, float, float, float]:
+    """The joint's rest rotation ``Rz * Ry * Rx`` as a unit quaternion ``(w, x, y, z)``."""
+    from scipy.spatial.transform import Rotation
+
+    m = euler_matrices(*joint.rest_rotation)
+    x, y, z, w = Rotation.from_matrix(m).as_quat()
+    return float(w), float(x), float(y), float(z)
+
+
+def joint_paths(rig: Rig, root_path: Any) -> dict[str, Any]:
+    """Each joint's prim path: nested as the rig's hierarchy under ``root_path``."""
+    paths: dict[str, Any] = {}
+    for j in rig.joints:
+        parent = root_path if j.parent is None else paths[j.parent]
+        paths[j.name] = parent.AppendChild(joint_to_prim_name(j.name))
+    return paths
+
+
+def _is_op_avar(joint: Joint, channel: str, avar: Spline | BakedAvar) -> bool:
+    # An avar with no knot or sample has no value to pose a joint with (OpenUSD would read
+    # the op as missing): it stays a custom attribute.
+    empty = avar.times.size == 0 if isinstance(avar, BakedAvar) else not avar.knots
+    return channel in joint.channels and not empty
+
+
+def write_joint_layout(stage: Any, root: Any, shot: Shot, rig: Rig) -> None:
+    """Author ``shot`` on ``stage`` as ``rig``'s joints under ``root`` (the default prim).
+
+    Raises ``ValueError`` when an avar of a joint the rig lacks would land on a joint prim
+    (its path is a joint's), which reading back could not tell apart.
+    """
+    from pxr import Gf, Sdf, UsdGeom
+
+    UsdGeom.SetStageUpAxis(stage, str(rig.metadata.get("up_axis", "Z")).upper())
+    UsdGeom.SetStageMetersPerUnit(stage, float(rig.metadata.get("meters_per_unit", 1.0)))
+    root.SetTypeName("Xform")
+    paths = joint_paths(rig, root.GetPath())
+    double = UsdGeom.XformOp.PrecisionDouble
+    handled: set[str] = set()
+    for j in rig.joints:
+        xf = UsdGeom.Xform.Define(stage, paths[j.name])
+        xf.AddTranslateOp(double, "rest").Set(Gf.Vec3d(*j.offset.tolist()))
+        adders = {"tx": xf.AddTranslateXOp, "ty": xf.AddTranslateYOp, "tz": xf.AddTranslateZOp,
+                  "rz": xf.AddRotateZOp, "ry": xf.AddRotateYOp, "rx": xf.AddRotateXOp}
+        for channels in (_TRANSLATE_ORDER, None, _ROTATE_ORDER):
+            if channels is None:
+                w, x, y, z = rest_quaternion(j)
+                xf.AddOrientOp(double, "rest").Set(Gf.Quatd(w, x, y, z))
+                continue
+            for c in channels:
+                name = f"{j.name}.{c}"
+                avar = shot.avars.get(name)
+                if avar is not None and _is_op_avar(j, c, avar):
+                    author_avar(adders[c](double).GetAttr(), avar)
+                    handled.add(name)
+        prim = xf.GetPrim()
+        for name, avar in shot.avars.items():
+            joint, _, attr = name.rpartition(".")
+            if joint == j.name and name not in handled:
+                author_avar(prim.CreateAttribute(attr, Sdf.ValueTypeNames.Double, custom=True),
+                            avar)
+                handled.add(name)
+    joint_prims = {p: name for name, p in paths.items()}
+    for name, avar in shot.avars.items():
+        if name in handled:
+            continue
+        prim_path, _ = avar_prim_path(root.GetPath(), name)
+        if prim_path in joint_prims:
+            raise ValueError(f"avar {name!r} would be written on joint {joint_prims[prim_path]!r}"
+                             "'s prim; rename it or write the 'avars' USD layout")
+        author_avar_attribute(stage, root.GetPath(), name, avar)
+
+
+def is_joint_prim(prim: Any) -> bool:
+    """True for a prim of the joint layout: its xform ops start with the rest offset."""
+    from pxr import UsdGeom
+
+    if not prim.IsA(UsdGeom.Xformable):
+        return False
+    order = prim.GetAttribute("xformOpOrder")
+    ops = list(order.Get() or []) if order else []
+    return bool(ops) and ops[0] == REST_TRANSLATE
+
+
+def has_joint_layout(root: Any) -> bool:
+    """True when some prim under ``root`` is a joint of the joint layout."""
+    from pxr import Usd
+
+    return any(is_joint_prim(p) for p in Usd.PrimRange(root) if p != root)
+
+
+def collect_joint_avars(root: Any, file: str, problems: list[Problem]
+                        ) -> dict[str, Spline | BakedAvar]:
+    """Every avar of a joint-layout stage: the channel ops of joint prims (``joint.rz``),
+    their custom ``double`` attributes, and version-1 attributes on other prims."""
+    from pxr import Usd, UsdGeom
+
+    found: dict[str, Spline | BakedAvar] = {}
+    root_path = root.GetPath()
+    for prim in Usd.PrimRange(root):
+        if prim == root:
+            continue
+        if not is_joint_prim(prim):
+            rel = prim.GetPath().MakeRelativePath(root_path).pathString.split("/")
+            collect_attributes(prim, "/".join(prim_name_to_joint(s) for s in rel), file,
+                               problems, found)
+            continue
+        joint = prim_name_to_joint(prim.GetName())
+        ops = UsdGeom.Xformable(prim).GetOrderedXformOps()
+        for op in ops:
+            channel = OP_CHANNELS.get(op.GetOpName())
+            if channel is None:
+                continue
+            avar = read_avar(op.GetAttr(), file, problems)
+            if avar is not None:
+                found[f"{joint}.{channel}"] = avar
+        collect_attributes(prim, joint, file, problems, found, custom_only=True)
+    return found
+
+
+def joint_layout_world(stage: Any, rig: Rig, times: np.ndarray) -> np.ndarray:
+    """World matrices ``(frames, joints, 4, 4)`` of ``rig``'s joints as OpenUSD's own
+    ``UsdGeom.XformCache`` computes them on a joint-layout stage (column-vector convention)."""
+    from pxr import UsdGeom
+
+    paths = joint_paths(rig, stage.GetDefaultPrim().GetPath())
+    prims = [stage.GetPrimAtPath(paths[j.name]) for j in rig.joints]
+    out = np.empty((len(times), len(prims), 4, 4))
+    for f, t in enumerate(np.asarray(times, dtype=float).tolist()):
+        cache = UsdGeom.XformCache(t)
+        for j, prim in enumerate(prims):
+            # Gf matrices are row-vector: transpose to ours.
+            out[f, j] = np.array(cache.GetLocalToWorldTransform(prim)).T
+    return out
