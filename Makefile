@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 DEB_PACKAGES := xvfb xauth libgl1-mesa-dri libegl1 libxkbcommon-x11-0 libxcb-cursor0 \
 	libxcb-icccm4 libxcb-keysyms1 libxcb-shape0 libxcb-render-util0 libxcb-image0
 
-.PHONY: run test venv sysdeps lint bench clean lock
+.PHONY: run test venv sysdeps lint bench clean lock test-blender
 
 run: venv sysdeps
 	$(BIN)/recipe-editor
@@ -58,6 +58,27 @@ sysdeps:
 	  echo "(window tests are skipped without them)"; \
 	fi
 
+# Blender 5.0.1 as a Python module (about 1 GB, Python 3.11 only) and the Khronos glTF
+# validator, both under .tools/ (never in .venv); then the tests that drive them.
+BLENDER_PYTHON ?= python3.11
+TOOLS := .tools
+BLENDER_VENV := $(TOOLS)/blender
+BPY_VERSION := 5.0.1
+GLTF_VALIDATOR_VERSION := 2.0.0-dev.3.10
+
+test-blender: venv $(BLENDER_VENV)/.installed $(TOOLS)/node_modules/gltf-validator/package.json
+	RECIPE_EDITOR_BLENDER_PYTHON=$(abspath $(BLENDER_VENV))/bin/python $(BIN)/python -m pytest -s tests/tools
+
+$(BLENDER_VENV)/.installed:
+	@command -v $(BLENDER_PYTHON) >/dev/null || { echo "error: bpy $(BPY_VERSION) needs Python 3.11; set BLENDER_PYTHON"; exit 1; }
+	test -x $(BLENDER_VENV)/bin/python || $(BLENDER_PYTHON) -m venv $(BLENDER_VENV)
+	$(BLENDER_VENV)/bin/python -m pip install --quiet bpy==$(BPY_VERSION)
+	touch $@
+
+$(TOOLS)/node_modules/gltf-validator/package.json:
+	@command -v npm >/dev/null || { echo "error: the glTF validator needs node and npm"; exit 1; }
+	npm install --silent --no-audit --no-fund --prefix $(TOOLS) gltf-validator@$(GLTF_VALIDATOR_VERSION)
+
 lint: venv
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
@@ -66,4 +87,4 @@ bench: venv sysdeps
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) .venv-lock .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) .venv-lock $(TOOLS) .pytest_cache .ruff_cache .hypothesis
