@@ -10,13 +10,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
+from recipe_editor.core.limits import OFFSET, SCALE, SHIFT
+
 FilterType = Literal["highpass", "lowpass"]
 
-#: The largest |scale|, |offset| and |shift| a recipe file may hold (the JSON Schema in
-#: resources/schemas/recipe-v1.schema.json says the same; docs/spec/recipe-format.md why).
-SCALE_LIMIT = 1e6
-OFFSET_LIMIT = 1e9
-SHIFT_LIMIT = 1e6
+#: The largest |scale|, |offset| and |shift| a recipe file may hold (``core.limits``).
+SCALE_LIMIT = SCALE.high
+OFFSET_LIMIT = OFFSET.high
+SHIFT_LIMIT = SHIFT.high
 
 
 @dataclass(frozen=True, slots=True)

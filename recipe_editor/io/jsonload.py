@@ -29,13 +29,10 @@ from typing import Any
 
 import numpy as np
 
+from recipe_editor.core.limits import MAX_DEPTH as MAX_DEPTH
+from recipe_editor.core.limits import MAX_RECIPE_BYTES as MAX_RECIPE_BYTES
+from recipe_editor.core.limits import MAX_SHOT_BYTES as MAX_SHOT_BYTES
 from recipe_editor.io.errors import LoadError, Problem
-
-#: Deepest nesting of arrays and objects a file may have (the formats need 7).
-MAX_DEPTH = 100
-#: Size limits, checked before parsing.
-MAX_RECIPE_BYTES = 5 * 1024 * 1024
-MAX_SHOT_BYTES = 50 * 1024 * 1024
 
 _STRING = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
 

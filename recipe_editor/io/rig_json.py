@@ -1,228 +1,105 @@
 """Rig JSON, format ``animation-rig`` version 1 (``docs/rigs-and-examples.md``).
 
-``load_rig`` reports every problem it finds at once, each naming the file and
-the JSON path, as one :class:`~recipe_editor.io.errors.LoadError`.
+Loading checks, like the recipe and shot loaders: size and strict JSON, ``format`` and
+``version``, the JSON Schema ``resources/schemas/rig-v1.schema.json`` (every structural
+problem, each with its JSON path), and the rules a schema cannot say (a parent is an
+earlier joint, joint names are unique, body sections follow a parent-child chain, sections
+and fins name existing joints).  Every problem found is raised together as one
+:class:`~recipe_editor.io.errors.LoadError`.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from typing import Any
 
-from recipe_editor.core.rig import (
-    ALL_CHANNELS,
-    JOINT_NAME_RULE,
-    Body,
-    Fin,
-    Joint,
-    Rig,
-    Section,
-    valid_joint_name,
-)
+from recipe_editor.core.limits import MAX_RIG_BYTES
+from recipe_editor.core.rig import ROTATION_CHANNELS, Body, Fin, Joint, Rig, Section
 from recipe_editor.io.atomic import atomic_write_text
 from recipe_editor.io.errors import LoadError, Problem
-from recipe_editor.io.jsonload import check_format_version, format_json, read_json
+from recipe_editor.io.jsonload import (
+    check_format_version,
+    format_json,
+    read_json,
+    schema_problems,
+    sort_problems,
+)
 from recipe_editor.resources import resource_path
 
 FORMAT = "animation-rig"
-MAX_BYTES = 4 * 1024 * 1024
-
-_TOP_KEYS = ("format", "version", "name", "character", "description", "joints", "body", "fins",
-             "metadata")
-_JOINT_KEYS = ("name", "parent", "offset", "rest_rotation", "radius", "channels")
-_BODY_KEYS = ("shape", "axis", "nose", "tip", "sections")
-_SECTION_KEYS = ("joint", "width", "height")
-_FIN_KEYS = ("name", "joint", "kind", "outline")
-
-
-class _Checker:
-    """Collects problems while reading one document."""
-
-    def __init__(self, file: str) -> None:
-        self.file = file
-        self.problems: list[Problem] = []
-
-    def add(self, path: str, message: str) -> None:
-        self.problems.append(Problem(self.file, path, message))
-
-    def keys(self, obj: Any, path: str, allowed: tuple[str, ...],
-             required: tuple[str, ...]) -> bool:
-        if not isinstance(obj, dict):
-            self.add(path, "must be an object")
-            return False
-        for k in obj:
-            if k not in allowed:
-                self.add(f"{path}.{k}", f"unknown key {k!r} (allowed: {', '.join(allowed)})")
-        for k in required:
-            if k not in obj:
-                self.add(path, f"missing key {k!r}")
-        return True
-
-    def number(self, obj: dict, key: str, path: str, *, default: float | None = None,
-               positive: bool = False, nonnegative: bool = False) -> float | None:
-        if key not in obj:
-            return default
-        v = obj[key]
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            self.add(f"{path}.{key}", "must be a finite number")
-            return None
-        if positive and not v > 0:
-            self.add(f"{path}.{key}", "must be > 0")
-            return None
-        if nonnegative and not v >= 0:
-            self.add(f"{path}.{key}", "must be >= 0")
-            return None
-        return float(v)
-
-    def string(self, obj: dict, key: str, path: str, *, default: str | None = None) -> str | None:
-        if key not in obj:
-            return default
-        v = obj[key]
-        if not isinstance(v, str) or not v:
-            self.add(f"{path}.{key}", "must be a non-empty string")
-            return None
-        return v
-
-    def vec3(self, obj: dict, key: str, path: str) -> list[float] | None:
-        if key not in obj:
-            return [0.0, 0.0, 0.0]
-        v = obj[key]
-        if (not isinstance(v, list) or len(v) != 3 or any(
-                isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x)
-                for x in v)):
-            self.add(f"{path}.{key}", "must be a list of 3 finite numbers")
-            return None
-        return [float(x) for x in v]
+VERSION = 1
+SCHEMA = "rig-v1.schema.json"
+MAX_BYTES = MAX_RIG_BYTES
 
 
 def rig_from_json(obj: Any, file: str) -> Rig:
     """The rig a parsed JSON document describes; LoadError listing every problem otherwise."""
-    c = _Checker(file)
-    obj = check_format_version(obj, file, fmt=FORMAT, current=1, upgrades={})
-    c.keys(obj, "$", _TOP_KEYS, ("format", "version", "name", "joints"))
-    name = c.string(obj, "name", "$")
-    character = c.string(obj, "character", "$", default=name)
-    description = obj.get("description", "")
-    if not isinstance(description, str):
-        c.add("$.description", "must be a string")
-    metadata = obj.get("metadata", {})
-    if not isinstance(metadata, dict):
-        c.add("$.metadata", "must be an object")
-
-    joints: list[Joint] = []
-    names: set[str] = set()
-    raw_joints = obj.get("joints")
-    if not isinstance(raw_joints, list) or not raw_joints:
-        c.add("$.joints", "must be a non-empty list")
-        raw_joints = []
-    for i, rj in enumerate(raw_joints):
-        p = f"$.joints[{i}]"
-        if not c.keys(rj, p, _JOINT_KEYS, ("name", "offset")):
-            continue
-        jname = c.string(rj, "name", p)
-        if jname is not None and not valid_joint_name(jname):
-            c.add(f"{p}.name", f"{jname!r} {JOINT_NAME_RULE} (avars are joint.channel)")
-            jname = None
-        if jname is not None and jname in names:
-            c.add(f"{p}.name", f"joint {jname!r} is listed twice")
-        parent = rj.get("parent")
-        if parent is not None and (not isinstance(parent, str) or parent not in names):
-            c.add(f"{p}.parent", f"parent {parent!r} must name an earlier joint (or be null)")
-            parent = None
-        offset = c.vec3(rj, "offset", p)
-        rest = c.vec3(rj, "rest_rotation", p)
-        radius = c.number(rj, "radius", p, default=0.05, positive=True)
-        channels = rj.get("channels", list(ALL_CHANNELS[:3]))
-        if (not isinstance(channels, list) or any(ch not in ALL_CHANNELS for ch in channels)
-                or len(set(channels)) != len(channels)):
-            c.add(f"{p}.channels",
-                  f"must be a list of distinct channels among {list(ALL_CHANNELS)}")
-            channels = None
-        if jname is None:
-            continue
-        names.add(jname)
-        if None in (offset, rest, radius, channels):
-            continue
-        joints.append(Joint(jname, parent, offset, rest, radius, tuple(channels)))
-
-    by_name = {j.name: j for j in joints}
+    obj = check_format_version(obj, file, fmt=FORMAT, current=VERSION, upgrades={})
+    problems = schema_problems(obj, SCHEMA, file) + _rule_problems(obj, file)
+    if problems:
+        raise LoadError(sort_problems(problems, obj))
+    joints = tuple(
+        Joint(j["name"], j.get("parent"), j["offset"], j.get("rest_rotation", [0.0, 0.0, 0.0]),
+              float(j.get("radius", 0.05)), tuple(j.get("channels", ROTATION_CHANNELS)))
+        for j in obj["joints"])
     body = None
-    raw_body = obj.get("body")
-    if raw_body is not None and c.keys(raw_body, "$.body", _BODY_KEYS, ("shape", "sections")):
-        body = _body(c, raw_body, by_name, names)
-
-    fins: list[Fin] = []
-    raw_fins = obj.get("fins", [])
-    if not isinstance(raw_fins, list):
-        c.add("$.fins", "must be a list")
-        raw_fins = []
-    for i, rf in enumerate(raw_fins):
-        p = f"$.fins[{i}]"
-        if not c.keys(rf, p, _FIN_KEYS, ("name", "joint", "kind", "outline")):
-            continue
-        fname = c.string(rf, "name", p)
-        fjoint = c.string(rf, "joint", p)
-        kind = c.string(rf, "kind", p)
-        if fjoint is not None and fjoint not in names:
-            c.add(f"{p}.joint", f"unknown joint {fjoint!r}")
-            fjoint = None
-        outline = rf.get("outline")
-        if (not isinstance(outline, list) or len(outline) < 3 or any(
-                not isinstance(pt, list) or len(pt) != 3 or any(
-                    isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x)
-                    for x in pt) for pt in outline)):
-            c.add(f"{p}.outline", "must be a list of at least 3 points of 3 finite numbers")
-            outline = None
-        if None not in (fname, fjoint, kind, outline):
-            fins.append(Fin(fname, fjoint, kind, outline))
-
-    if c.problems:
-        raise LoadError(c.problems)
+    if obj.get("body") is not None:
+        b = obj["body"]
+        body = Body(shape=b["shape"], axis=b.get("axis", "x"), nose=float(b.get("nose", 0.0)),
+                    tip=float(b.get("tip", 0.0)),
+                    sections=tuple(Section(s["joint"], float(s["width"]), float(s["height"]))
+                                   for s in b["sections"]))
+    fins = tuple(Fin(f["name"], f["joint"], f["kind"], f["outline"]) for f in obj.get("fins", []))
     try:
-        return Rig(name=name, joints=tuple(joints), character=character, description=description,
-                   body=body, fins=tuple(fins), metadata=dict(metadata))
+        return Rig(name=obj["name"], joints=joints, character=obj.get("character", obj["name"]),
+                   description=obj.get("description", ""), body=body, fins=fins,
+                   metadata=dict(obj.get("metadata", {})))
     except ValueError as e:
         raise LoadError(Problem(file, "$", str(e))) from None
 
 
-def _body(c: _Checker, raw: dict, by_name: dict[str, Joint], names: set[str]) -> Body | None:
-    p = "$.body"
-    shape = raw.get("shape")
-    if shape not in ("fish", "tube"):
-        c.add(f"{p}.shape", "must be 'fish' or 'tube'")
-    axis = raw.get("axis", "x")
-    if axis not in ("x", "y", "z"):
-        c.add(f"{p}.axis", "must be 'x', 'y' or 'z'")
-    nose = c.number(raw, "nose", p, default=0.0, nonnegative=True)
-    tip = c.number(raw, "tip", p, default=0.0, nonnegative=True)
-    sections: list[Section] = []
-    raw_sections = raw.get("sections")
-    if not isinstance(raw_sections, list) or len(raw_sections) < 2:
-        c.add(f"{p}.sections", "must be a list of at least 2 sections")
-        return None
+def _items(obj: Any, key: str) -> list[tuple[int, dict[str, Any]]]:
+    """``(index, item)`` for the objects in list ``obj[key]`` (the schema reports the rest)."""
+    value = obj.get(key) if isinstance(obj, dict) else None
+    if not isinstance(value, list):
+        return []
+    return [(i, x) for i, x in enumerate(value) if isinstance(x, dict)]
+
+
+def _rule_problems(obj: dict[str, Any], file: str) -> list[Problem]:
+    """The rules the schema cannot express, checked wherever the structure allows."""
+    out: list[Problem] = []
+    names: set[str] = set()
+    parents: dict[str, Any] = {}
+    for i, j in _items(obj, "joints"):
+        name, parent = j.get("name"), j.get("parent")
+        if parent is not None and isinstance(parent, str) and parent not in names:
+            out.append(Problem(file, f"$.joints[{i}].parent",
+                               f"parent {parent!r} must name an earlier joint (or be null)"))
+        if not isinstance(name, str):
+            continue
+        if name in names:
+            out.append(Problem(file, f"$.joints[{i}].name", f"joint {name!r} is listed twice"))
+        names.add(name)
+        parents.setdefault(name, parent)
     previous: str | None = None
-    for i, rs in enumerate(raw_sections):
-        sp = f"{p}.sections[{i}]"
-        if not c.keys(rs, sp, _SECTION_KEYS, _SECTION_KEYS):
+    for i, s in _items(obj.get("body"), "sections"):
+        joint = s.get("joint")
+        where = f"$.body.sections[{i}].joint"
+        if not isinstance(joint, str):
             previous = None
             continue
-        joint = c.string(rs, "joint", sp)
-        if joint is not None and joint not in names:
-            c.add(f"{sp}.joint", f"unknown joint {joint!r}")
-            joint = None
-        elif (joint is not None and previous is not None and joint in by_name
-              and by_name[joint].parent != previous):
-            c.add(f"{sp}.joint",
-                  f"{joint!r} is not a child of {previous!r}: sections follow a chain")
-        width = c.number(rs, "width", sp, positive=True)
-        height = c.number(rs, "height", sp, positive=True)
+        if joint not in names:
+            out.append(Problem(file, where, f"unknown joint {joint!r}"))
+        elif previous is not None and parents.get(joint) != previous:
+            out.append(Problem(file, where, f"{joint!r} is not a child of {previous!r}: "
+                                            "sections follow a chain"))
         previous = joint
-        if None not in (joint, width, height):
-            sections.append(Section(joint, width, height))
-    if c.problems or shape not in ("fish", "tube") or axis not in ("x", "y", "z"):
-        return None
-    return Body(shape=shape, sections=tuple(sections), axis=axis, nose=nose, tip=tip)
+    for i, f in _items(obj, "fins"):
+        joint = f.get("joint")
+        if isinstance(joint, str) and joint not in names:
+            out.append(Problem(file, f"$.fins[{i}].joint", f"unknown joint {joint!r}"))
+    return out
 
 
 def load_rig(path: str | os.PathLike[str]) -> Rig:
@@ -234,7 +111,7 @@ def rig_to_json(rig: Rig) -> dict[str, Any]:
     """The JSON document of ``rig``, keys in the documented order."""
     out: dict[str, Any] = {
         "format": FORMAT,
-        "version": 1,
+        "version": VERSION,
         "name": rig.name,
         "character": rig.character,
         "description": rig.description,

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from recipe_editor.core.limits import TANGENT_WIDTH, TIME, VALUE
 from recipe_editor.core.shot import BakedAvar, Shot
 from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.atomic import atomic_write_bytes
@@ -109,10 +110,9 @@ def _in(v: Any, lo: float, hi: float) -> bool:
 
 def _knot_checker() -> Any:
     """A predicate true only for knots the schema accepts (it may say no to some it accepts)."""
-    defs = load_schema(SCHEMA)["$defs"]
-    t_lo, t_hi = defs["time"]["minimum"], defs["time"]["maximum"]
-    v_lo, v_hi = defs["value"]["minimum"], defs["value"]["maximum"]
-    w_lo, w_hi = defs["width"]["minimum"], defs["width"]["maximum"]
+    t_lo, t_hi = TIME.low, TIME.high
+    v_lo, v_hi = VALUE.low, VALUE.high
+    w_lo, w_hi = TANGENT_WIDTH.low, TANGENT_WIDTH.high
 
     def tangent_ok(tan: Any) -> bool:
         return (type(tan) is dict and tan.keys() <= _TANGENT_KEYS

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from recipe_editor.core import limits
 from recipe_editor.core import recipe as _engine
 from recipe_editor.core.evaluate import evaluate_many
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
@@ -106,16 +107,19 @@ def _finite(name: str, x: object) -> float:
     return v
 
 
+#: The format's range of each number a knot holds (``core.limits``).
+_KNOT_RANGES = (("time", limits.TIME), ("value", limits.VALUE),
+                ("pre_tan_width", limits.TANGENT_WIDTH), ("pre_tan_slope", limits.VALUE),
+                ("post_tan_width", limits.TANGENT_WIDTH), ("post_tan_slope", limits.VALUE))
+
+
 def _check_knot(knot: Knot) -> None:
     if not isinstance(knot, Knot):
         raise ValueError(f"expected a Knot, got {type(knot).__name__}")
-    for name in ("time", "value", "pre_tan_width", "pre_tan_slope", "post_tan_width",
-                 "post_tan_slope"):
-        _finite(f"knot {name}", getattr(knot, name))
+    for name, allowed in _KNOT_RANGES:
+        allowed.check(f"knot {name}", getattr(knot, name))
     if knot.pre_value is not None:
-        _finite("knot pre_value", knot.pre_value)
-    if knot.pre_tan_width < 0 or knot.post_tan_width < 0:
-        raise ValueError("knot tangent widths must be >= 0")
+        limits.VALUE.check("knot pre_value", knot.pre_value)
     if not isinstance(knot.next_interp, Interp):
         raise ValueError(f"knot interpolation must be an Interp (got {knot.next_interp!r})")
 
@@ -127,19 +131,22 @@ def _check_filter(flt: Filter | None) -> None:
         raise ValueError(f"expected a Filter or None, got {type(flt).__name__}")
     if flt.type not in ("highpass", "lowpass"):
         raise ValueError(f"filter type must be 'highpass' or 'lowpass' (got {flt.type!r})")
-    if _finite("filter cutoff_period", flt.cutoff_period) <= 0:
-        raise ValueError("filter cutoff_period must be > 0")
-    if flt.order is not None and _finite("filter order", flt.order) <= 0:
-        raise ValueError("filter order must be > 0")
+    limits.CUTOFF_PERIOD.check("filter cutoff_period", flt.cutoff_period)
+    if flt.order is not None:
+        limits.FILTER_ORDER.check("filter order", flt.order)
 
 
 def _check_target(tgt: Target) -> None:
     if not isinstance(tgt, Target):
         raise ValueError(f"expected a Target, got {type(tgt).__name__}")
-    if not isinstance(tgt.avar, str) or not tgt.avar:
-        raise ValueError("a target's avar must be a non-empty string")
-    for name in ("scale", "offset", "shift"):
-        _finite(f"target {name}", getattr(tgt, name))
+    if not limits.valid_avar_name(tgt.avar):
+        raise ValueError(f"target avar {tgt.avar!r}: {limits.AVAR_NAME_RULE}")
+    for name, allowed in (("scale", limits.SCALE), ("offset", limits.OFFSET),
+                          ("shift", limits.SHIFT)):
+        allowed.check(f"target {name}", getattr(tgt, name))
+    if tgt.fit is not None:
+        limits.FIT_R2.check("target fit r2", tgt.fit.r2)
+        limits.FIT_RMS.check("target fit rms", tgt.fit.rms)
 
 
 def _patched(entry: _Entry, source: Avar, targets: Sequence[Target]) -> dict[Target, Spline]:
@@ -267,8 +274,9 @@ class Spin(_Session):
 
 
 def _moved_knot(knots: Sequence[Knot], i: int, time: float, value: float) -> Knot:
-    t = _clamp_time(knots, i, _finite("knot time", time))
-    v = _finite("knot value", value)
+    # A drag past what a shot file holds stops at the format's limit, like at a neighbour.
+    t = _clamp_time(knots, i, limits.TIME.clamp(_finite("knot time", time)))
+    v = limits.VALUE.clamp(_finite("knot value", value))
     k = knots[i]
     # A dual-valued knot moves as a whole: its jump is kept.
     pre = None if k.pre_value is None else k.pre_value + (v - k.value)
@@ -488,13 +496,13 @@ class Document:
     def add_knot(self, avar: str, time: float, value: float | None = None) -> int:
         """Insert a knot at ``time`` (on the curve when ``value`` is None); returns its index."""
         spline = self._editable_spline(avar)
-        t = _finite("knot time", time)
+        t = limits.TIME.check("knot time", time)
         times = [k.time for k in spline.knots]
         i = int(np.searchsorted(times, t))
         near = [j for j in (i - 1, i) if 0 <= j < len(times) and abs(times[j] - t) < MIN_KNOT_GAP]
         if near:
             raise ValueError(f"{avar} already has a knot at frame {times[near[0]]:g}")
-        v = float(spline.eval(t)) if value is None else _finite("knot value", value)
+        v = float(spline.eval(t)) if value is None else limits.VALUE.check("knot value", value)
         interp = spline.knots[i - 1].next_interp if i > 0 else (
             spline.knots[0].next_interp if spline.knots else Interp.CURVE)
         knots = [*spline.knots[:i], Knot(time=t, value=v, next_interp=interp), *spline.knots[i:]]
@@ -798,8 +806,8 @@ class Document:
             raise ValueError(f"expected an Ingredient, got {type(ingredient).__name__}")
         if not isinstance(ingredient.name, str) or not ingredient.name:
             raise ValueError("an ingredient's name must be a non-empty string")
-        if not isinstance(ingredient.source, str) or not ingredient.source:
-            raise ValueError("an ingredient's source must be a non-empty avar name")
+        if not limits.valid_avar_name(ingredient.source):
+            raise ValueError(f"ingredient source {ingredient.source!r}: {limits.AVAR_NAME_RULE}")
         _check_filter(ingredient.filter)
         for t in ingredient.targets:
             _check_target(t)

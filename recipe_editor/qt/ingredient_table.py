@@ -53,17 +53,19 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from recipe_editor.core import limits
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
 from recipe_editor.qt import theme
 from recipe_editor.qt.spinner import Spinner
 
 COLUMNS = ("Avar", "Scale", "Offset", "Shift", "Fit r²", "Value")
 COL_AVAR, COL_SCALE, COL_OFFSET, COL_SHIFT, COL_FIT, COL_VALUE = range(len(COLUMNS))
-#: Spinner settings per target field: (minimum, maximum, single step, decimals, suffix).
+#: Spinner settings per target field: (minimum, maximum, single step, decimals, suffix); the
+#: range is what a recipe file holds, so a loaded or extracted value is never clamped.
 FIELD_SPIN = {
-    "scale": (-100.0, 100.0, 0.05, 3, ""),
-    "offset": (-1.0e5, 1.0e5, 0.5, 3, ""),
-    "shift": (-1000.0, 1000.0, 0.25, 2, " f"),
+    "scale": (limits.SCALE.low, limits.SCALE.high, 0.05, 3, ""),
+    "offset": (limits.OFFSET.low, limits.OFFSET.high, 0.5, 3, ""),
+    "shift": (limits.SHIFT.low, limits.SHIFT.high, 0.25, 2, " f"),
 }
 _ROLE = Qt.ItemDataRole.UserRole
 _FIELD_COLUMNS = (("scale", COL_SCALE), ("offset", COL_OFFSET), ("shift", COL_SHIFT))
@@ -160,7 +162,7 @@ class _IngredientHeader(QWidget):
             self.filter_type.addItem(text, key)
         self.cutoff = Spinner(self)
         self.cutoff.setObjectName("cutoffSpin")
-        self.cutoff.setRange(0.5, 1.0e5)
+        self.cutoff.setRange(0.5, limits.CUTOFF_PERIOD.high)
         self.cutoff.setDecimals(1)
         self.cutoff.setSingleStep(1.0)
         self.cutoff.setAccelerated(True)

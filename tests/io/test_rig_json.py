@@ -77,7 +77,12 @@ BAD = {
                      "3 finite numbers"),
     "zero radius": (lambda d: d["joints"][0].update(radius=0), "$.joints[0].radius", "> 0"),
     "bad channel": (lambda d: d["joints"][0].update(channels=["rx", "sx"]),
-                    "$.joints[0].channels", "channels"),
+                    "$.joints[0].channels[1]", 'is not one of "rx", "ry", "rz"'),
+    "repeated channel": (lambda d: d["joints"][0].update(channels=["rx", "rx"]),
+                         "$.joints[0].channels", "non-unique"),
+    "section joint": (lambda d: d["body"]["sections"][1].update(joint="nope"),
+                      "$.body.sections[1].joint", "unknown joint 'nope'"),
+    "no joints": (lambda d: d.update(joints=[]), "$.joints", "must be a non-empty list"),
     "spaced name": (lambda d: d["joints"][8].update(name="dor sal"), "$.joints[8].name",
                     "without spaces"),
     "trailing dot": (lambda d: d["joints"][8].update(name="dorsal."), "$.joints[8].name",
@@ -99,7 +104,7 @@ def test_each_broken_rule_is_reported_at_its_json_path(case: str, tmp_path: Path
     found = problems_of(doc, tmp_path)
     assert any(p == path and words in m for p, m in found), found
     # The schema says the same thing, where a schema can (a chain and parent order it cannot).
-    if case not in ("parent later", "broken chain", "fin joint"):
+    if case not in ("parent later", "broken chain", "fin joint", "section joint"):
         assert schema_paths(doc)
 
 

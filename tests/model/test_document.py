@@ -187,7 +187,7 @@ def test_set_knot_changes_tangents_and_interpolation(doc: Document, calls) -> No
     assert placed.next_interp is Interp.LINEAR and placed.post_tan_slope == 3.0
     assert placed.time < doc.shot.avars["root.rz"].knots[5].time
     assert_consistent(doc)
-    with pytest.raises(ValueError, match="widths"):
+    with pytest.raises(ValueError, match=r"pre_tan_width -1 is out of range"):
         doc.set_knot("root.rz", 4, old.with_(pre_tan_width=-1.0))
     with pytest.raises(ValueError, match="finite"):
         doc.set_knot("root.rz", 4, old.with_(value=math.nan))
@@ -249,6 +249,8 @@ def test_delete_knot(doc: Document) -> None:
         (lambda d: d.move_knot("nope.rz", 0, 1.0, 1.0), "no avar"),
         (lambda d: d.move_knot("root.rz", 99, 1.0, 1.0), "no knot 99"),
         (lambda d: d.move_knot("root.rz", 1, math.inf, 1.0), "finite"),
+        (lambda d: d.add_knot("root.rz", 2e7), "time 20000000 is out of range"),
+        (lambda d: d.add_knot("root.rz", 3.0, -5e12), "value -5000000000000 is out of range"),
         (lambda d: d.delete_knot("root.rz", -1), "no knot -1"),
         (lambda d: d.add_knot("tail.rz", 3.0), "target"),
     ],
@@ -356,6 +358,12 @@ def test_add_remove_and_rename_ingredients(doc: Document) -> None:
         (lambda d: d.add_target("tail", Target("root.rz")), "its own ingredient's source"),
         (lambda d: d.set_ingredient("fin", source="nowhere.rz"), "neither in the shot"),
         (lambda d: d.set_target("tail", 0, scale=math.nan), "finite"),
+        (lambda d: d.set_target("tail", 0, scale=2e6), r"scale 2000000 is out of range"),
+        (lambda d: d.set_target("tail", 0, shift=-1e7), r"must be in \[-1000000, 1000000\]"),
+        (lambda d: d.set_target("tail", 0, avar="tail"), "joint.attr"),
+        (lambda d: d.set_filter("bob", Filter("highpass", 2e6)), "cutoff_period 2000000"),
+        (lambda d: d.set_filter("bob", Filter("highpass", 24.0, 101.0)),
+         r"order 101 .* \(0, 100\]"),
         (lambda d: d.set_target("tail", 0, colour=1), "no field"),
         (lambda d: d.set_target("tail", 7, scale=1.0), "no target 7"),
         (lambda d: d.set_target("nope", 0, scale=1.0), "no ingredient named"),

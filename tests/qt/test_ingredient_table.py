@@ -373,3 +373,12 @@ def test_the_context_menu_adds_and_removes_targets_and_ingredients(small, qtbot)
     for _ in range(4):
         doc.undo()
     assert targets() == ["c.rz"] and not doc.can_undo
+
+
+def test_spinners_hold_every_value_a_recipe_file_holds(small, qtbot):
+    doc, table, _ = small
+    # An extracted scale of 150 (and offsets and shifts as large) were clamped by the table.
+    doc.set_target(0, 0, scale=150.0, offset=-2.5e5, shift=5000.0)
+    for field, value in (("scale", 150.0), ("offset", -2.5e5), ("shift", 5000.0)):
+        assert table.spinner(0, 0, field).value() == value, field
+    assert doc.recipe.ingredients[0].targets[0].scale == 150.0

@@ -349,7 +349,7 @@ def cases() -> dict[str, tuple[str | bytes, str | list[str], str]]:
         "rig_nan_offset.json": (_raw(_edit(g, lambda d: d["joints"][1]["offset"].__setitem__(
             0, "@N")), "@N", "NaN"), "NaN is not allowed", "$.joints[1].offset[0]"),
         "rig_bad_channel.json": (_text(_edit(g, lambda d: d["joints"][0].update(
-            channels=["rx", "rotateZ"]))), "distinct channels", "$.joints[0].channels"),
+            channels=["rx", "rotateZ"]))), '"rotateZ" is not one of', "$.joints[0].channels[1]"),
         "rig_bad_joint_name.json": (_text(_edit(g, lambda d: d["joints"][1].update(
             name="spine 1"))), "without spaces", "$.joints[1].name"),
         "rig_no_joints.json": (_text(_edit(g, lambda d: d.update(joints=[]))),
