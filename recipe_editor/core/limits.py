@@ -39,15 +39,21 @@ class Range:
     def check(self, what: str, x: object) -> float:
         """``x`` as a float, or ``ValueError`` naming ``what`` when it is not a finite number
         in the range."""
-        try:
-            v = float(x)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            raise ValueError(f"{what} must be a number (got {x!r})") from None
-        if not math.isfinite(v):
-            raise ValueError(f"{what} must be finite (got {x!r})")
+        v = finite(what, x)
         if v not in self:
             raise ValueError(f"{what} {_num(v)} is out of range: must be {self.text()}")
         return v
+
+
+def finite(what: str, x: object) -> float:
+    """``x`` as a float, or ``ValueError`` naming ``what`` when it is not a finite number."""
+    try:
+        v = float(x)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a number (got {x!r})") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{what} must be finite (got {x!r})")
+    return v
 
 
 def _num(x: float) -> str:

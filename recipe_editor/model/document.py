@@ -97,16 +97,6 @@ def _same_curve(a: Avar | None, b: Avar | None) -> bool:
     return a is b or (a is not None and b is not None and type(a) is type(b) and a == b)
 
 
-def _finite(name: str, x: object) -> float:
-    try:
-        v = float(x)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number (got {x!r})") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite (got {x!r})")
-    return v
-
-
 #: The format's range of each number a knot holds (``core.limits``).
 _KNOT_RANGES = (("time", limits.TIME), ("value", limits.VALUE),
                 ("pre_tan_width", limits.TANGENT_WIDTH), ("pre_tan_slope", limits.VALUE),
@@ -275,8 +265,8 @@ class Spin(_Session):
 
 def _moved_knot(knots: Sequence[Knot], i: int, time: float, value: float) -> Knot:
     # A drag past what a shot file holds stops at the format's limit, like at a neighbour.
-    t = _clamp_time(knots, i, limits.TIME.clamp(_finite("knot time", time)))
-    v = limits.VALUE.clamp(_finite("knot value", value))
+    t = _clamp_time(knots, i, limits.TIME.clamp(limits.finite("knot time", time)))
+    v = limits.VALUE.clamp(limits.finite("knot value", value))
     k = knots[i]
     # A dual-valued knot moves as a whole: its jump is kept.
     pre = None if k.pre_value is None else k.pre_value + (v - k.value)
@@ -637,7 +627,7 @@ class Document:
 
     def set_frame(self, frame: float) -> None:
         """Move the current frame; emits ``"frame"`` if it changed."""
-        f = _finite("frame", frame)
+        f = limits.finite("frame", frame)
         if f != self._frame:
             self._frame = f
             self.events.emit(DocumentEvent("frame"))
