@@ -71,10 +71,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _usd_layout_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--usd-layout", choices=["joints", "avars"], default=None,
+    parser.add_argument("--usd-layout", choices=["joints", "skel", "avars"], default=None,
                         help="OpenUSD output: the rig's joints as animated Xforms (default "
-                        "for a shot with a rig) or one attribute per avar (default without "
-                        "a rig)")
+                        "for a shot with a rig), UsdSkel sampled per frame with the mesh "
+                        "bound, or one attribute per avar (default without a rig)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -79,7 +79,7 @@ def _split_avar(name: str) -> tuple[list[str], str]:
 
 
 #: The layouts :func:`write_usd` writes (``docs/spec/interchange.md`` §2, §3).
-LAYOUTS = ("joints", "avars")
+LAYOUTS = ("joints", "skel", "avars")
 
 
 def write_usd(shot: Shot, path: str | os.PathLike[str], *, layout: str | None = None,
@@ -87,7 +87,8 @@ def write_usd(shot: Shot, path: str | os.PathLike[str], *, layout: str | None = 
     """Write ``shot`` as an OpenUSD stage, format by extension, atomically.
 
     ``layout`` is ``"joints"`` (the joint layout: nested ``Xform`` joints whose xform ops
-    carry the avars) or ``"avars"`` (one attribute per avar); ``None`` picks ``"joints"``
+    carry the avars), ``"skel"`` (UsdSkel sampled per frame, the rig's skin bound, the
+    avars kept beside it) or ``"avars"`` (one attribute per avar); ``None`` picks ``"joints"``
     when the shot has a rig (``rig``, else the bundled rig its ``character`` names) and
     ``"avars"`` otherwise. Raises
     ``ValueError`` for an avar name that is not ``joint.attr``, a layout that needs a rig
@@ -114,6 +115,10 @@ def write_usd(shot: Shot, path: str | os.PathLike[str], *, layout: str | None = 
         from recipe_editor.io.usd_layout import write_joint_layout
 
         write_joint_layout(stage, root, shot, rig)
+    elif rig is not None and layout == "skel":
+        from recipe_editor.io.usd_skel_layout import write_skel_layout
+
+        write_skel_layout(stage, root, shot, rig)
     else:
         for name, avar in shot.avars.items():
             author_avar_attribute(stage, root.GetPath(), name, avar)
@@ -336,10 +341,9 @@ def _read_usd(path: str | os.PathLike[str]) -> Shot:
                                 "live under it; set defaultPrim in the layer metadata)"))
     problems: list[Problem] = []
     info = _custom_info(stage, file, problems)
-    from recipe_editor.io.usd_layout import collect_joint_avars, has_joint_layout
+    from recipe_editor.io.usd_layout import collect_layout_avars
 
-    found = (collect_joint_avars(root, file, problems) if has_joint_layout(root)
-             else _collect_avars(root, file, problems))
+    found = collect_layout_avars(root, file, problems)
     order = info.get("avars")
     avars: dict[str, Spline | BakedAvar] = {}
     if order is not None:
@@ -436,8 +440,10 @@ def _custom_info(stage: Any, file: str, problems: list[Problem]) -> dict[str, An
     return info
 
 
-def _collect_avars(root: Any, file: str, problems: list[Problem]) -> dict[str, Spline | BakedAvar]:
-    """Every avar under ``root``: attributes holding a spline, time samples, or declared double."""
+def collect_avars_under(root: Any, file: str, problems: list[Problem]
+                        ) -> dict[str, Spline | BakedAvar]:
+    """Every avar under ``root`` (version-1 layout): attributes holding a spline, time
+    samples, or declared double, named by their prim's path below ``root``."""
     from pxr import Usd
 
     found: dict[str, Spline | BakedAvar] = {}

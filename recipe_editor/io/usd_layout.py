@@ -55,6 +55,20 @@ def rest_quaternion(joint: Joint) -> tuple[float, float, float, float]:
     return float(w), float(x), float(y), float(z)
 
 
+def up_axis(rig: Rig) -> str:
+    """``"Y"`` or ``"Z"``: the rig's ``metadata["up_axis"]`` (a glTF character is Y-up),
+    default Z."""
+    return "Y" if str(rig.metadata.get("up_axis", "Z")).upper() == "Y" else "Z"
+
+
+def set_stage_axes(stage: Any, rig: Rig) -> None:
+    """``upAxis`` from :func:`up_axis` and ``metersPerUnit`` 1 (glTF's metres; our rigs')."""
+    from pxr import UsdGeom
+
+    UsdGeom.SetStageUpAxis(stage, up_axis(rig))
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+
+
 def joint_paths(rig: Rig, root_path: Any) -> dict[str, Any]:
     """Each joint's prim path: nested as the rig's hierarchy under ``root_path``."""
     paths: dict[str, Any] = {}
@@ -79,8 +93,7 @@ def write_joint_layout(stage: Any, root: Any, shot: Shot, rig: Rig) -> None:
     """
     from pxr import Gf, Sdf, UsdGeom
 
-    UsdGeom.SetStageUpAxis(stage, str(rig.metadata.get("up_axis", "Z")).upper())
-    UsdGeom.SetStageMetersPerUnit(stage, float(rig.metadata.get("meters_per_unit", 1.0)))
+    set_stage_axes(stage, rig)
     root.SetTypeName("Xform")
     paths = joint_paths(rig, root.GetPath())
     double = UsdGeom.XformOp.PrecisionDouble
@@ -135,6 +148,20 @@ def has_joint_layout(root: Any) -> bool:
     from pxr import Usd
 
     return any(is_joint_prim(p) for p in Usd.PrimRange(root) if p != root)
+
+
+def collect_layout_avars(root: Any, file: str, problems: list[Problem]
+                         ) -> dict[str, Spline | BakedAvar]:
+    """Every avar of a shot stage in whichever layout it is: our UsdSkel file's kept avars,
+    the joint layout's, or version 1's."""
+    from recipe_editor.io.usd import collect_avars_under
+    from recipe_editor.io.usd_skel_layout import collect_skel_avars, has_skel_avars
+
+    if has_skel_avars(root):
+        return collect_skel_avars(root, file, problems)
+    if has_joint_layout(root):
+        return collect_joint_avars(root, file, problems)
+    return collect_avars_under(root, file, problems)
 
 
 def collect_joint_avars(root: Any, file: str, problems: list[Problem]

@@ -25,7 +25,8 @@ from recipe_editor.core.rig import Rig, forward_kinematics
 from recipe_editor.core.shot import Shot
 from recipe_editor.core.spline import ExtrapMode, Spline
 from recipe_editor.io.usd import joint_to_prim_name, write_usd
-from recipe_editor.io.usd_layout import joint_paths
+from recipe_editor.io.usd_layout import joint_paths, up_axis
+from recipe_editor.io.usd_skel_layout import joint_tokens
 from tests.io.test_usd_layout import _example_shots, museum_rig, museum_shot_on_rig
 from tests.tools.blender import Y_UP_TO_BLENDER, blender_positions, worst_relative_error
 
@@ -39,29 +40,34 @@ def _ours(shot: Shot, rig: Rig, frames: np.ndarray) -> np.ndarray:
     return forward_kinematics(rig, values)[..., :3, 3]
 
 
-def _blender_joints(data: dict, shot: Shot, rig: Rig) -> np.ndarray:
-    """Blender's positions ``(frames, joints, 3)`` of ``rig``'s joints, found by prim path."""
+def _blender_joints(data: dict, shot: Shot, rig: Rig, layout: str) -> np.ndarray:
+    """Blender's positions ``(frames, joints, 3)`` of ``rig``'s joints: the objects at the
+    joints' prim paths, or the bones of the armature Blender makes of the Skeleton."""
     from pxr import Sdf
 
-    root = Sdf.Path("/" + joint_to_prim_name(shot.character))
-    paths = joint_paths(rig, root)
-    missing = [j.name for j in rig.joints if paths[j.name].pathString[1:] not in data["nodes"]]
-    assert not missing, f"Blender has no object for joints {missing}; it has {list(data['nodes'])}"
-    return np.stack([np.asarray(data["nodes"][paths[j.name].pathString[1:]])
-                     for j in rig.joints], axis=1)
+    root = joint_to_prim_name(shot.character)
+    if layout == "skel":
+        keys = [f"{root}/Skeleton//{t}" for t in joint_tokens(rig)]
+    else:
+        paths = joint_paths(rig, Sdf.Path("/" + root))
+        keys = [paths[j.name].pathString[1:] for j in rig.joints]
+    missing = [k for k in keys if k not in data["nodes"]]
+    assert not missing, f"Blender has nothing at {missing}; it has {list(data['nodes'])}"
+    return np.stack([np.asarray(data["nodes"][k]) for k in keys], axis=1)
 
 
-def check_in_blender(blender_python: Path, path: Path, shot: Shot, rig: Rig) -> None:
+def check_in_blender(blender_python: Path, path: Path, shot: Shot, rig: Rig,
+                     layout: str = "joints") -> None:
     first, last = math.ceil(shot.start), math.floor(shot.end)
     data = blender_positions(blender_python, "usd", path, first, last)
     frames = np.asarray(data["frames"], dtype=float)
     assert frames.size == last - first + 1
     ours = _ours(shot, rig, frames)
-    if str(rig.metadata.get("up_axis", "Z")).upper() == "Y":
+    if up_axis(rig) == "Y":
         ours = ours @ Y_UP_TO_BLENDER.T
-    theirs = _blender_joints(data, shot, rig)
+    theirs = _blender_joints(data, shot, rig, layout)
     err = worst_relative_error(ours, theirs)
-    print(f"blender usd {path.name}: worst joint error {err:.2e} of the character's size, "
+    print(f"blender usd {layout} {path.name}: worst joint error {err:.2e} of the character's size, "
           f"{frames.size} frames x {len(rig.joints)} joints")
     assert err < TOL, (path.name, err)
 
@@ -98,3 +104,18 @@ def test_blender_imports_rest_turns_translations_and_every_spline_kind(
     p = tmp_path / f"museum_{up}.usda"
     write_usd(shot, p, rig=rig)
     check_in_blender(blender_python, p, shot, rig)
+
+
+@pytest.mark.parametrize("suffix", [".usda", ".usdc"])
+def test_blender_plays_the_usdskel_layout(blender_python: Path, tmp_path: Path,
+                                          suffix: str) -> None:
+    # Time samples, no splines: nothing here depends on how OpenUSD 25.08 reads splines.
+    for stem, shot, rig in _example_shots():
+        p = tmp_path / f"{stem}{suffix}"
+        write_usd(shot, p, layout="skel")
+        check_in_blender(blender_python, p, shot, rig, "skel")
+    rig = dataclasses.replace(museum_rig(), metadata={"up_axis": "Y"})
+    shot = museum_shot_on_rig().without_avar("mocap/Ear2.L.rx")
+    p = tmp_path / f"museum{suffix}"
+    write_usd(shot, p, layout="skel", rig=rig)
+    check_in_blender(blender_python, p, shot, rig, "skel")
