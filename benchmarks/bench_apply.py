@@ -23,10 +23,9 @@ import time
 
 import numpy as np
 
-from recipe_editor.core.evaluate import auto_tangents
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Knot, Spline, auto_tangents
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import DocumentEvent
 

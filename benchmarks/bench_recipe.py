@@ -20,7 +20,7 @@ import numpy as np
 from recipe_editor.core.recipe import apply_ingredient, filtered_source
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 
 N_TARGETS = 100
 START, END = 1.0, 2000.0

@@ -2,14 +2,17 @@
 
 100 random splines of 12 knots (every interpolation, wide tangents, dual
 values, every extrapolation mode) on one grid of 2,000 times that reaches
-well outside the knots.  Prints ``ours_ms`` (fast tables cached on the
-splines, and their concatenation kept for the last few lists of splines, as
-in the editor after the first draws), ``ours_cold_ms`` (a first
-evaluation of fresh splines: the exact path, its tables built inside the
+well outside the knots.  Prints, in milliseconds: ``ours_ms`` (fast tables kept
+by the splines, and their concatenation kept in a ``PackCache`` by a caller that
+evaluates the same list again and again), ``ours_unpacked_ms`` (the same without
+a ``PackCache``: the tables are concatenated on every call), ``ours_cold_ms`` (a
+first evaluation of fresh splines: the exact path, its tables built inside the
 timing), ``fast_build_ms`` (fitting the fast tables of 100 fresh splines, paid
-once on their third evaluation), ``ts_loop_ms``, ``speedup_vs_ts``,
-``speedup_vs_ts_cold`` and ``max_abs_diff``; exits 1 if any value differs from
-Ts by more than 1e-9 * max(1, |value|).
+once on their third evaluation) and ``ts_loop_ms`` (the plainest Python loop
+over ``Ts.Spline.Eval``, the baseline); then each of ours as a ratio to that
+baseline measured in the same run (``*_vs_ts``: our time over Ts's), and as
+speedups ``speedup_vs_ts`` and ``speedup_vs_ts_cold``; and ``max_abs_diff``.
+Exits 1 if any value differs from Ts by more than 1e-9 * max(1, |value|).
 
     .venv/bin/python benchmarks/bench_spline.py
 """
@@ -22,9 +25,16 @@ import time
 import numpy as np
 from pxr import Tf
 
-from recipe_editor.core.evaluate import evaluate_many
-from recipe_editor.core.fastpath import build_tables
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import (
+    ExtrapMode,
+    Extrapolation,
+    Interp,
+    Knot,
+    PackCache,
+    Spline,
+    build_fast_tables,
+    evaluate_many,
+)
 from recipe_editor.io.ts_convert import to_ts
 
 N_SPLINES = 100
@@ -109,18 +119,22 @@ def run(prefix: str, wide: float) -> bool:
         cold_s = min(cold_s, time.perf_counter() - start)
         # What the third evaluation adds: fitting the fast tables.
         start = time.perf_counter()
-        build_tables(fresh)
+        build_fast_tables(fresh)
         build_s = min(build_s, time.perf_counter() - start)
-    # Warm: the fast tables are cached on each (immutable) spline, as in the
+    # Warm: the fast tables are kept by each (immutable) spline, as in the
     # editor after the first draw, where only the spline being dragged changes.
+    packs = PackCache()
     for _ in range(3):  # a table is built on the third evaluation over many samples
-        evaluate_many(splines, grid)
-    ours_s = float("inf")
+        evaluate_many(splines, grid, packs=packs)
+    ours_s = unpacked_s = float("inf")
     ours = np.empty(0)
     for _ in range(7):
         start = time.perf_counter()
-        ours = evaluate_many(splines, grid)
+        ours = evaluate_many(splines, grid, packs=packs)
         ours_s = min(ours_s, time.perf_counter() - start)
+        start = time.perf_counter()
+        evaluate_many(splines, grid)
+        unpacked_s = min(unpacked_s, time.perf_counter() - start)
 
     ts_s = float("inf")
     grid_list = grid.tolist()
@@ -135,9 +149,13 @@ def run(prefix: str, wide: float) -> bool:
     diff = np.abs(ours - ref)[comparable]
     scale = np.maximum(1.0, np.abs(ref))[comparable]
     print(f"{prefix}ours_ms: {ours_s * 1e3:.2f}")
+    print(f"{prefix}ours_unpacked_ms: {unpacked_s * 1e3:.2f}")
     print(f"{prefix}ours_cold_ms: {cold_s * 1e3:.2f}")
     print(f"{prefix}ts_loop_ms: {ts_s * 1e3:.2f}")
     print(f"{prefix}fast_build_ms: {build_s * 1e3:.2f}")
+    for name, seconds in (("ours", ours_s), ("ours_unpacked", unpacked_s),
+                          ("ours_cold", cold_s), ("fast_build", build_s)):
+        print(f"{prefix}{name}_vs_ts: {seconds / ts_s:.4f}")
     print(f"{prefix}speedup_vs_ts: {ts_s / ours_s:.1f}")
     print(f"{prefix}speedup_vs_ts_cold: {ts_s / cold_s:.1f}")
     print(f"{prefix}max_abs_diff: {float(diff.max()) if diff.size else 0.0:.3g}")

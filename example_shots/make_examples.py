@@ -25,7 +25,7 @@ import numpy as np
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.rig import ALL_CHANNELS, Body, Fin, Joint, Rig, Section
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.recipe_json import save_recipe
 from recipe_editor.io.rig_json import save_rig
 from recipe_editor.io.shots import save_shot

@@ -7,8 +7,7 @@ case it broke.  Times are frames, values are degrees.
 
 from __future__ import annotations
 
-from recipe_editor.core.evaluate import auto_tangents
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline, auto_tangents
 
 __all__ = ["MUSEUM", "museum"]
 

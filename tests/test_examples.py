@@ -15,7 +15,7 @@ from recipe_editor.core.recipe import apply_recipe
 from recipe_editor.core.recipe_types import Recipe
 from recipe_editor.core.rig import Rig, avar_names, forward_kinematics
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Interp, Spline
+from recipe_editor.core.ts import Interp, Spline
 from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.rig_json import find_rig
 from recipe_editor.io.shots import load_shot

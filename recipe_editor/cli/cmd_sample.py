@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 from recipe_editor.cli._common import fail_with_problems, split_names
-from recipe_editor.core.spline import Spline
+from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.shots import load_shot
 

@@ -42,7 +42,7 @@ from recipe_editor.core.recipe_types import (
     Target,
 )
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Spline
+from recipe_editor.core.ts import ExtrapMode, Spline
 
 #: The default search window is this fraction of the shot length (of the period for a loop) ...
 DEFAULT_WINDOW_FRACTION = 0.25

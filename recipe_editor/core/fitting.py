@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.linalg import solveh_banded
 
-from recipe_editor.core.spline import INTERP_CODES, Interp, Knot, KnotColumns, Spline
+from recipe_editor.core.ts import INTERP_CODES, Interp, Knot, KnotColumns, Spline
 
 #: Default tolerance, as a fraction of the samples' range (max - min).
 DEFAULT_TOLERANCE_FRACTION = 0.005
@@ -166,6 +166,6 @@ def _spline(kt: np.ndarray, vals: np.ndarray, slopes: np.ndarray) -> Spline:
     vals = np.array(vals, dtype=float)
     slopes = np.array(slopes, dtype=float)
     # Columns, not Knot objects: the engine transforms this spline once per target.
-    return Spline.from_columns(KnotColumns._adopt(
+    return Spline.from_columns(KnotColumns.adopt(
         np.array(kt, dtype=float), vals, vals.copy(), np.zeros(n, dtype=bool), curve, pre,
         slopes, post, slopes.copy()))

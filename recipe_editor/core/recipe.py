@@ -23,7 +23,7 @@ import numpy as np
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe
 from recipe_editor.core.sampling import COLUMN_NAMES, SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
-from recipe_editor.core.spline import (
+from recipe_editor.core.ts import (
     ExtrapMode,
     Extrapolation,
     Interp,
@@ -197,7 +197,7 @@ def transform_spline(spline: Spline, scale: float, offset: float, shift: float) 
     # A handful of numpy operations on the knot columns: this runs for every target on every
     # edit, and no Knot object is made unless someone reads the result's knots.
     c = spline.columns
-    columns = KnotColumns._adopt(
+    columns = KnotColumns.adopt(
         c.time + d, c.value * s + o, c.pre_value * s + o, c.dual, c.interp,
         c.pre_tan_width, c.pre_tan_slope * s, c.post_tan_width, c.post_tan_slope * s,
     )
@@ -363,7 +363,7 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
     first, last = pieces[0], pieces[-1]
     columns = [np.concatenate([getattr(p.columns, name) for p in pieces])
                for name in COLUMN_NAMES]
-    return Spline.from_columns(KnotColumns._adopt(*columns), first.pre_extrap, last.post_extrap)
+    return Spline.from_columns(KnotColumns.adopt(*columns), first.pre_extrap, last.post_extrap)
 
 
 def _read_windows(shifts: list[float], start: float, end: float,
@@ -400,7 +400,7 @@ def _close_loop(fitted: Spline, drift: float) -> Spline:
     values[-1] = value + drift
     pre_values = np.where(c.dual, c.pre_value, values)
     loop = Extrapolation(ExtrapMode.LOOP_REPEAT)
-    return Spline.from_columns(KnotColumns._adopt(
+    return Spline.from_columns(KnotColumns.adopt(
         c.time, values, pre_values, c.dual, c.interp,
         c.pre_tan_width, c.pre_tan_slope, c.post_tan_width, c.post_tan_slope), loop, loop)
 

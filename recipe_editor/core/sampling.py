@@ -14,7 +14,7 @@ from collections.abc import Callable, Hashable
 
 import numpy as np
 
-from recipe_editor.core.spline import KnotColumns, Spline
+from recipe_editor.core.ts import KnotColumns, Spline
 
 COLUMN_NAMES = ("time", "value", "pre_value", "dual", "interp", "pre_tan_width",
                  "pre_tan_slope", "post_tan_width", "post_tan_slope")
@@ -60,7 +60,7 @@ class SampleCache:
                 i = int(np.searchsorted(t, c.time[k0], side="left"))
                 j = int(np.searchsorted(t, c.time[k1], side="right"))
                 if j > i:
-                    piece = KnotColumns._adopt(*(getattr(c, name)[k0:k1 + 1]
+                    piece = KnotColumns.adopt(*(getattr(c, name)[k0:k1 + 1]
                                                  for name in COLUMN_NAMES))
                     values[i:j] = Spline.from_columns(piece).eval(t[i:j])
         if values is None:

@@ -1,6 +1,6 @@
 """A shot: the avars of one character over a frame range.
 
-An avar is either *keyframed* (a :class:`~recipe_editor.core.spline.Spline`)
+An avar is either *keyframed* (a :class:`~recipe_editor.core.ts.Spline`)
 or *baked* (per-frame samples, e.g. imported motion capture).  A baked avar
 evaluates like an OpenUSD attribute with time samples: linear between
 samples, held before the first and after the last.
@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from recipe_editor.core.spline import Spline
+from recipe_editor.core.ts import Spline
 
 
 @dataclass(frozen=True, eq=False)

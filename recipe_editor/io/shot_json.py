@@ -19,7 +19,7 @@ import numpy as np
 
 from recipe_editor.core.limits import TANGENT_WIDTH, TIME, VALUE
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.atomic import atomic_write_bytes
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.jsonload import (

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pxr import Ts
 
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 
 __all__ = ["from_ts", "to_ts"]
 

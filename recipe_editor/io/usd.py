@@ -24,7 +24,7 @@ import numpy as np
 
 from recipe_editor.core.rig import Rig
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import Interp, Spline
+from recipe_editor.core.ts import Interp, Spline
 from recipe_editor.io.atomic import atomic_write_via
 from recipe_editor.io.errors import LoadError, Problem
 
@@ -534,7 +534,7 @@ def _out_of_range(label: str, values: Any, defname: str) -> str | None:
 
 def _spline_out_of_range(spline: Spline) -> str | None:
     """The first knot or extrapolation number of ``spline`` a shot JSON file could not hold."""
-    from recipe_editor.core.spline import ExtrapMode
+    from recipe_editor.core.ts import ExtrapMode
 
     ks = spline.knots
     slopes = [e.slope for e in (spline.pre_extrap, spline.post_extrap)

@@ -25,11 +25,10 @@ import numpy as np
 
 from recipe_editor.core import limits
 from recipe_editor.core import recipe as _engine
-from recipe_editor.core.evaluate import evaluate_many
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.sampling import SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline, evaluate_many
 from recipe_editor.model.events import DocumentEvent, EventEmitter
 
 if TYPE_CHECKING:
@@ -756,7 +755,7 @@ class Document:
 
     def _new_knot_tangents(self, knots: list[Knot], i: int) -> Knot:
         try:
-            from recipe_editor.core.evaluate import auto_tangents
+            from recipe_editor.core.ts import auto_tangents
         except ImportError:
             return _flat_knot(knots, i)
         return auto_tangents(knots, i)

@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.recipe_types import Recipe
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.qt.chain_view import ChainView
 from recipe_editor.qt.curve_editor import CurveEditor
@@ -509,7 +509,7 @@ class MainWindow(QMainWindow):
 
     def auto_ease_selected(self) -> None:
         """Give the selected knot Ts's auto-ease tangents (one undo step)."""
-        from recipe_editor.core.evaluate import auto_tangents
+        from recipe_editor.core.ts import auto_tangents
 
         def change(avar: str, i: int, knot: Knot) -> Knot:
             return auto_tangents(self.document.curve(avar).knots, i)

@@ -12,7 +12,7 @@ from recipe_editor.cli import main
 from recipe_editor.core.recipe import applied_shot
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 from recipe_editor.io.recipe_json import save_recipe
 from recipe_editor.io.shots import load_shot, save_shot
 

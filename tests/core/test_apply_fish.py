@@ -14,7 +14,7 @@ import pytest
 from recipe_editor.core.recipe import apply_recipe, dependency_order, transform_spline
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 
 START, END = 1.0, 480.0
 STROKE = 24.0  # frames per swim stroke

@@ -27,7 +27,7 @@ from recipe_editor.core.fitting import fit_spline
 from recipe_editor.core.recipe import RecipeError, applied_shot, apply_recipe
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.recipe_json import dump_recipe, recipe_from_json, save_recipe
 from recipe_editor.io.shots import load_shot, save_shot
 

@@ -7,14 +7,18 @@ import math
 import numpy as np
 import pytest
 
-from recipe_editor.core.evaluate import (
+from recipe_editor.core.ts import (
+    ExtrapMode,
+    Extrapolation,
+    Interp,
+    Knot,
+    Spline,
     auto_tangents,
     evaluate,
     evaluate_derivative,
     evaluate_many,
     evaluate_many_derivative,
 )
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from tests.museum import MUSEUM, museum
 
 
@@ -279,12 +283,14 @@ def test_evaluate_many_of_nothing():
     assert evaluate_many([], np.arange(4.0)).shape == (0, 4)
 
 
-def test_tables_are_cached_on_the_spline_and_not_copied_by_edits():
+def test_tables_are_kept_by_the_spline_and_not_copied_by_edits():
     s = museum("mixed_interps").with_()
-    assert not s._cache
+    tables = s.tables
+    assert s.tables is tables
     evaluate(s, 1.0)
-    assert s._cache
-    assert not s.with_()._cache
+    assert s.tables is tables
+    assert s.with_().tables is not tables
+    assert s.with_().fast_tables is None
 
 
 def test_nan_times_give_nan():

@@ -18,7 +18,7 @@ from recipe_editor.core.extraction import (
 )
 from recipe_editor.core.recipe import transform_spline
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 
 # Shifts grow down the chain (fractional), scales span 0.6 to 1.8, one target is mirrored.
 CHAIN = [  # (shift, scale, offset)

@@ -22,7 +22,7 @@ from recipe_editor.core.fitting import fit_spline
 from recipe_editor.core.recipe import apply_recipe
 from recipe_editor.core.recipe_types import Recipe
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Spline
 from recipe_editor.io.csv_import import load_csv_shot
 from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.shot_json import shot_to_json

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from recipe_editor.core.fitting import default_tolerance, fit_spline
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 
 
 def hermite_spline(times: np.ndarray, values: np.ndarray, slopes: np.ndarray) -> Spline:

@@ -19,7 +19,7 @@ from recipe_editor.core.recipe import (
 )
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 
 
 def ing(name: str, source: str, *avars: str, **kw: object) -> Ingredient:

@@ -19,7 +19,7 @@ from recipe_editor.core.recipe import (
 )
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.io.csv_import import load_csv_shot
 
 REAL = Path(__file__).resolve().parents[1] / "data" / "real-chains"

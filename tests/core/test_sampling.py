@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from recipe_editor.core.sampling import SampleCache, changed_span
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Knot, Spline
 
 
 def _spline(n: int = 12, **extrap: Extrapolation) -> Spline:

@@ -10,9 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from recipe_editor.core.evaluate import evaluate, evaluate_derivative
 from recipe_editor.core.recipe import transform_spline
-from recipe_editor.core.spline import (
+from recipe_editor.core.ts import (
     INTERP_CODES,
     ExtrapMode,
     Extrapolation,
@@ -20,6 +19,8 @@ from recipe_editor.core.spline import (
     Knot,
     KnotColumns,
     Spline,
+    evaluate,
+    evaluate_derivative,
 )
 from tests.museum import MUSEUM
 
@@ -112,8 +113,9 @@ def test_with_keeps_columns_and_drops_the_cache() -> None:
     copy = twin.with_(pre_extrap=Extrapolation(ExtrapMode.LINEAR))
     assert copy._knots is None
     assert copy.columns is twin.columns
+    tables = copy.tables
     evaluate(copy, 1.0)
-    assert copy._cache and not copy.with_()._cache
+    assert copy.tables is tables and copy.with_().tables is not tables
     assert copy.pre_extrap.mode is ExtrapMode.LINEAR
     with pytest.raises(TypeError, match="no field"):
         twin.with_(nope=1)

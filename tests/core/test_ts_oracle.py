@@ -14,19 +14,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pxr import Tf, Ts
 
-from recipe_editor.core.evaluate import (
-    auto_tangents,
-    evaluate,
-    evaluate_derivative,
-    evaluate_many,
-)
-from recipe_editor.core.fastpath import fast_evaluate
-from recipe_editor.core.spline import (
+from recipe_editor.core.ts import (
     ExtrapMode,
     Extrapolation,
     Interp,
     Knot,
     Spline,
+    auto_tangents,
+    evaluate,
+    evaluate_derivative,
+    evaluate_many,
+    fast_evaluate,
 )
 from recipe_editor.io.ts_convert import to_ts
 from tests.museum import MUSEUM

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 
 TRIALS = 200
 WRITE_TRIALS = 50

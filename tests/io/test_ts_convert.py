@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from pxr import Ts
 
-from recipe_editor.core.spline import (
+from recipe_editor.core.ts import (
     ExtrapMode,
     Extrapolation,
     Interp,

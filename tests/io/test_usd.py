@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from pxr import Sdf, Usd
 
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.shot_json import dump_shot, load_shot_json, save_shot_json
 from recipe_editor.io.shots import load_shot, save_shot

@@ -7,11 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from recipe_editor.core import fastpath
-from recipe_editor.core.evaluate import evaluate
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import BakedAvar
-from recipe_editor.core.spline import Spline
+from recipe_editor.core.ts import FAST_MIN_SAMPLES, Spline, evaluate
 from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.shots import load_shot
 from recipe_editor.model.document import Document
@@ -75,7 +73,7 @@ def test_follows_drags_spins_cancel_and_undo() -> None:
     # Few enough samples in all that no curve is ever moved to a cached fast table (within
     # ~1e-11 of exact, see docs/splines.md): every evaluation here is exact.
     times = _times(doc, 20)
-    assert len(targets) * times.size < fastpath.FAST_MIN_SAMPLES
+    assert len(targets) * times.size < FAST_MIN_SAMPLES
     drag = doc.begin_knot_drag(source, 12)
     k = doc.curve(source).knots[12]
     for dv in (5.0, -8.0, 13.0):

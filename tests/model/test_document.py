@@ -8,10 +8,17 @@ import numpy as np
 import pytest
 
 from recipe_editor.core import recipe as engine
-from recipe_editor.core.evaluate import auto_tangents, evaluate
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import (
+    ExtrapMode,
+    Extrapolation,
+    Interp,
+    Knot,
+    Spline,
+    auto_tangents,
+    evaluate,
+)
 from recipe_editor.model.document import MIN_KNOT_GAP, Document, _flat_knot
 from recipe_editor.model.events import DocumentEvent, EventEmitter
 
@@ -223,9 +230,9 @@ def test_flat_tangents_are_a_third_of_the_neighbouring_segments() -> None:
 
 
 def test_add_knot_falls_back_to_flat_tangents(doc: Document, monkeypatch) -> None:
-    import recipe_editor.core.evaluate as evaluate_module
+    import recipe_editor.core.ts as ts_package
 
-    monkeypatch.delattr(evaluate_module, "auto_tangents")
+    monkeypatch.delattr(ts_package, "auto_tangents")
     i = doc.add_knot("root.rz", 10.0, 2.0)
     k = doc.shot.avars["root.rz"].knots[i]
     assert (k.pre_tan_width, k.post_tan_width) == (3.0 / 3, 3.0 / 3)  # knots at 7 and 13

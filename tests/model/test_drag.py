@@ -8,7 +8,7 @@ import pytest
 from recipe_editor.core import recipe as engine
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import MIN_KNOT_GAP, Document
 from tests.model.test_document import Recorder, assert_consistent, make_recipe, make_shot, swing
 

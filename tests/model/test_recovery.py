@@ -11,7 +11,7 @@ import pytest
 
 from recipe_editor.core.recipe_types import Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.io.errors import LoadError
 from recipe_editor.model.recovery import RecoveryStore, load_recovery
 

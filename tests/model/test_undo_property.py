@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 from recipe_editor.model.document import Document
 from tests.model.test_document import assert_consistent, make_recipe, make_shot
 

@@ -28,7 +28,7 @@ from recipe_editor.core.rig import (
     joint_positions,
 )
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import DocumentEvent
 from recipe_editor.qt.chain_view import ChainView

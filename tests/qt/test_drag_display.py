@@ -13,7 +13,7 @@ if not have_display():
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
-from recipe_editor.core.evaluate import evaluate
+from recipe_editor.core.ts import evaluate
 
 pytestmark = pytest.mark.gui
 

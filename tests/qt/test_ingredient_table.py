@@ -17,7 +17,7 @@ from PySide6.QtWidgets import QApplication, QHBoxLayout, QMenu, QWidget
 
 from recipe_editor.core.recipe_types import Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.qt.curve_editor import CurveEditor
 from recipe_editor.qt.ingredient_table import IngredientTable

@@ -6,8 +6,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
-from recipe_editor.core.evaluate import auto_tangents
-from recipe_editor.core.spline import Interp
+from recipe_editor.core.ts import Interp, auto_tangents
 
 pytestmark = pytest.mark.gui
 

@@ -16,7 +16,7 @@ import itertools
 from PySide6 import QtCore, QtGui
 
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.qt import theme
 from recipe_editor.qt.timeline import FrameSlider, Timeline, chain_colors

@@ -1,7 +1,13 @@
-"""The compiled loop of the fast path (``core/fastpath.py``): imported on first use.
+"""The compiled loop of the fast path (``fastpath.py``): imported on first use.
 
 Importing numba and loading the compiled kernel costs a few tenths of a
 second, so only the first fast evaluation pays for it.
+
+The kernel reads nothing but its arguments, laid out as ``evaluate_tables``
+says (``fastpath.FastTables`` builds them from the layout's tables): numba
+freezes the module globals a function reads when it compiles it, and keys its
+cache on this file alone, so a code or constant read from another module could
+silently go stale in the cache.
 """
 
 from __future__ import annotations
@@ -11,27 +17,22 @@ import math
 import numba
 import numpy as np
 
-from recipe_editor.core import evaluate as _ev
-
-# Codes of evaluate._REPEAT and evaluate._OSCILLATE (checked by fastpath).
-REPEAT, OSCILLATE = 1, 3
-_COEFF_EPSILON = 1e-10
 _CBRT2 = 1.2599210498948731648
 _SQR_CBRT2 = 1.5874010519681994748
-_X0, _X1, _X2, _X3 = _ev._X0, _ev._X1, _ev._X2, _ev._X3
-_VA, _VB, _VC, _VD = _ev._VA, _ev._VB, _ev._VC, _ev._VD
+# Rows of the Bezier table ``bez`` (one column per segment).
+_X0, _X1, _X2, _X3, _VA, _VB, _VC, _VD = range(8)
 
 
-# The functions below are evaluate._cbrt, _filter_zeroes, _cardano and
+# The functions below are exact.cbrt, _filter_zeroes, _cardano and
 # _monotonic_zero for one sample, operation for operation (numba fuses no
 # multiply-add unless told to), so they round as Ts does; tests check that
-# they agree with evaluate's bit for bit.  Cardano's three-root case calls
-# glibc's acos and cos, as Ts does (evaluate's long double acos differs from
+# they agree with exact's bit for bit.  Cardano's three-root case calls
+# glibc's acos and cos, as Ts does (exact's long double acos differs from
 # glibc's in the last bit for about one input in 2,000).
 
 
 @numba.njit(cache=True, nogil=True)
-def _cbrt(x: float) -> float:
+def cbrt(x: float) -> float:
     if x == 0 or not np.isfinite(x):
         return x + x
     xm, xe = math.frexp(abs(x))
@@ -66,8 +67,9 @@ def _closer(result: float, c: float) -> float:
 
 
 @numba.njit(cache=True, nogil=True)
-def ts_parameter(x0: float, x1: float, x2: float, x3: float, t: float) -> float:
-    """``evaluate._exact_parameter`` for one sample (NaN only for non-finite input)."""
+def ts_parameter(x0: float, x1: float, x2: float, x3: float, t: float, tiny: float) -> float:
+    """``exact.ts_parameter`` for one sample, ``tiny`` being the layout's ``COEFF_EPSILON``
+    (NaN only for non-finite input)."""
     p0 = x0 - t
     p1 = x1 - t
     p2 = x2 - t
@@ -76,10 +78,10 @@ def ts_parameter(x0: float, x1: float, x2: float, x3: float, t: float) -> float:
     b = 3 * p0 - 6 * p1 + 3 * p2
     c = -3 * p0 + 3 * p1
     d = p0
-    a_zero = abs(a) < _COEFF_EPSILON
-    b_zero = abs(b) < _COEFF_EPSILON
+    a_zero = abs(a) < tiny
+    b_zero = abs(b) < tiny
     if a_zero and b_zero:
-        if abs(c) < _COEFF_EPSILON:
+        if abs(c) < tiny:
             return 0.0
         return -d / c
     if a_zero:
@@ -102,23 +104,23 @@ def ts_parameter(x0: float, x1: float, x2: float, x3: float, t: float) -> float:
         elif tq > 1.0:
             tq = 1.0
         phi = math.acos(tq)
-        t1 = 2 * _cbrt(r)
+        t1 = 2 * cbrt(r)
         root1 = t1 * math.cos(phi / 3) - b3
         root2 = t1 * math.cos((phi + 2 * math.pi) / 3) - b3
         root3 = t1 * math.cos((phi + 4 * math.pi) / 3) - b3
         return _closer(_closer(root1, root2), root3)
     if discrim == 0:
-        u1 = -_cbrt(q2)
+        u1 = -cbrt(q2)
         return _closer(2 * u1 - b3, -u1 - b3)
     sd = math.sqrt(discrim)
-    return _cbrt(sd - q2) - _cbrt(sd + q2) - b3
+    return cbrt(sd - q2) - cbrt(sd + q2) - b3
 
 
 @numba.njit(cache=True, nogil=True)
 def evaluate_tables(
     t: np.ndarray, x: np.ndarray, coef: np.ndarray, piece_seg: np.ndarray,
-    x_start: np.ndarray, info: np.ndarray, loops: np.ndarray, seg_start: np.ndarray,
-    seg: np.ndarray, out: np.ndarray,
+    x_start: np.ndarray, info: np.ndarray, loops: np.ndarray, bez_start: np.ndarray,
+    bez: np.ndarray, tiny: float, out: np.ndarray,
     replay_at: np.ndarray, replay_seg: np.ndarray, replay_t: np.ndarray,
     replay_offset: np.ndarray, fallback_at: np.ndarray,
 ) -> tuple[int, int]:
@@ -128,12 +130,16 @@ def evaluate_tables(
     Spline ``s`` owns breakpoints ``x[x_start[s] : x_start[s + 1]]`` (the last is
     its last knot) and the pieces between them: ``coef[p]`` in increasing powers
     of the time since the piece's start, NaN where only Ts's arithmetic will do,
-    and then ``piece_seg[p]`` is the segment to replay (-1: the exact evaluator),
-    column ``seg_start[s] + piece_seg[p]`` of the caller's segment rows.
-    ``info[s]`` holds first, last, pre line (base, slope), post line (base,
-    slope), pre rise, post rise; ``loops[s]`` the pre and post loop codes.
-    Looping times are mapped into the knots with ``evaluate._resolve_loops``'s
-    arithmetic, operation for operation, so they land where Ts's do.
+    and then ``piece_seg[p]`` is the Bezier segment to replay (-1: the exact
+    evaluator), column ``bez_start[s] + piece_seg[p]`` of ``bez``, whose rows are
+    the control times x0..x3 and the value cubic's coefficients va..vd; ``tiny``
+    is Ts's ``COEFF_EPSILON``.  ``info[s]`` holds first, last, pre line (base,
+    slope), post line (base, slope), pre rise, post rise; ``loops[s]`` six flags
+    (0 or 1): before the knots, whether the knots loop, whether each iteration is
+    offset by the pre rise, whether every other one is mirrored; then the same
+    after the knots.  Looping times are mapped into the knots with
+    ``exact._resolve_loops``'s arithmetic, operation for operation, so they land
+    where Ts's do.
     A replayed sample ``i`` is flat index ``replay_at[i]`` of ``out``: the Bezier
     segment column ``replay_seg[i]`` at ``replay_t[i]``, plus ``replay_offset[i]``.
     A fallback ``fallback_at[i]`` is for the exact evaluator at the original time.
@@ -146,7 +152,8 @@ def evaluate_tables(
         m = x_start[s + 1] - x0 - 1
         first, last = info[s, 0], info[s, 1]
         span = last - first
-        pre_loop, post_loop = loops[s, 0], loops[s, 1]
+        pre_loop, pre_repeat, pre_mirror = loops[s, 0], loops[s, 1], loops[s, 2]
+        post_loop, post_repeat, post_mirror = loops[s, 3], loops[s, 4], loops[s, 5]
         j = 0
         row = s * n_t
         for k in range(n_t):
@@ -157,33 +164,33 @@ def evaluate_tables(
                 continue
             offset = 0.0
             pre_side = False
-            mode = 0
+            mirror = False
             if tv < first:
                 if pre_loop == 0:
                     out[s, k] = info[s, 2] + info[s, 3] * (tv - first)
                     continue
-                mode = pre_loop
                 frac = (first - tv) / span
                 trunc = np.trunc(frac)
                 hop = trunc + (trunc != frac)
                 tt = tv + hop * span
-                if mode == REPEAT:
+                if pre_repeat != 0:
                     offset = -hop * info[s, 6]
+                mirror = pre_mirror != 0
             elif tv >= last:
                 if post_loop == 0:
                     out[s, k] = info[s, 4] + info[s, 5] * (tv - last)
                     continue
-                mode = post_loop
                 frac = (tv - last) / span
                 trunc = np.trunc(frac)
                 hop = -(trunc + 1)
                 tt = tv + hop * span
-                if mode == REPEAT:
+                if post_repeat != 0:
                     offset = -hop * info[s, 7]
+                mirror = post_mirror != 0
             else:
                 tt = tv
                 hop = 0.0
-            if mode == OSCILLATE and np.fmod(hop, 2) != 0:
+            if mirror and np.fmod(hop, 2) != 0:
                 tt = first + (span - (tt - first))
                 pre_side = True
             # A mapped time a rounding error outside the knots takes Ts's odd path.
@@ -223,8 +230,9 @@ def evaluate_tables(
                 fallback_at[n_fallback] = row + k
                 n_fallback += 1
                 continue
-            col = seg_start[s] + piece_seg[p]
-            u = ts_parameter(seg[_X0, col], seg[_X1, col], seg[_X2, col], seg[_X3, col], tt)
+            col = bez_start[s] + piece_seg[p]
+            u = ts_parameter(bez[_X0, col], bez[_X1, col], bez[_X2, col], bez[_X3, col], tt,
+                             tiny)
             if np.isnan(u):
                 replay_at[n_replay] = row + k
                 replay_seg[n_replay] = col
@@ -234,6 +242,6 @@ def evaluate_tables(
                 continue
             # Ts clamps the parameter into [0, 1].
             u = min(max(u, 0.0), 1.0)
-            v = u * (u * (u * seg[_VA, col] + seg[_VB, col]) + seg[_VC, col]) + seg[_VD, col]
+            v = u * (u * (u * bez[_VA, col] + bez[_VB, col]) + bez[_VC, col]) + bez[_VD, col]
             out[s, k] = v + offset
     return n_replay, n_fallback
