@@ -22,7 +22,7 @@ import numpy as np
 
 from recipe_editor.core.rig import Joint, Rig, euler_matrices
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import Spline
+from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.usd import (
     author_avar,

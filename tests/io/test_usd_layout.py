@@ -11,7 +11,7 @@ from pxr import Sdf, Usd, UsdGeom
 from recipe_editor.core.recipe import applied_shot
 from recipe_editor.core.rig import Joint, Rig, forward_kinematics
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import Spline
+from recipe_editor.core.ts import Spline
 from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.rig_json import find_rig
 from recipe_editor.io.shot_json import dump_shot, load_shot_json, save_shot_json

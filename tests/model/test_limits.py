@@ -10,7 +10,7 @@ import pytest
 from recipe_editor.core import limits
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.io.recipe_json import load_recipe, save_recipe
 from recipe_editor.io.shot_json import load_shot_json, save_shot_json
 from recipe_editor.model.document import Document

@@ -23,7 +23,7 @@ import pytest
 
 from recipe_editor.core.rig import Rig, forward_kinematics
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import ExtrapMode, Spline
+from recipe_editor.core.ts import ExtrapMode, Spline
 from recipe_editor.io.usd import joint_to_prim_name, write_usd
 from recipe_editor.io.usd_layout import joint_paths, up_axis
 from recipe_editor.io.usd_skel_layout import joint_tokens
