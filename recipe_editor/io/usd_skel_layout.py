@@ -18,7 +18,7 @@ import numpy as np
 
 from recipe_editor.core.rig import Rig, forward_kinematics
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.spline import Spline
+from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.usd import author_avar_attribute, joint_to_prim_name
 from recipe_editor.io.usd_layout import set_stage_axes
