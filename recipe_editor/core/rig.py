@@ -6,8 +6,11 @@ in degrees, composed as ``R = Rz @ Ry @ Rx`` (extrinsic X, then Y, then Z: the
 convention of the real-chains CSVs and of Blender's "XYZ Euler").  Translation
 avars ``tx``/``ty``/``tz`` add to the offset, in the parent's frame.
 
-A joint's local transform is ``T(offset + t) @ R_rest @ R(rx, ry, rz)`` and its
-world transform is its parent's world transform times that.
+A joint's local transform is ``T(offset + t) @ R_rest @ R(rx, ry, rz) @ S_rest``
+(``S_rest`` its rest scale, 1 unless a character file says otherwise) and its
+world transform is its parent's world transform times that.  A character read
+from a file may carry its :class:`~recipe_editor.core.skinning.Skin`: the mesh the
+joints deform.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+
+from recipe_editor.core.skinning import Skin
 
 ROTATION_CHANNELS = ("rx", "ry", "rz")
 TRANSLATION_CHANNELS = ("tx", "ty", "tz")
@@ -48,7 +53,8 @@ def _vec3(value: Any, what: str) -> np.ndarray:
 @dataclass(frozen=True, eq=False)
 class Joint:
     """One joint: ``offset`` from the parent at rest (parent's frame), ``rest_rotation``
-    in degrees (rx, ry, rz), display ``radius``, and the avar ``channels`` it has."""
+    in degrees (rx, ry, rz), display ``radius``, the avar ``channels`` it has, and its
+    ``rest_scale`` (per local axis, applied after the rotations)."""
 
     name: str
     parent: str | None
@@ -56,6 +62,7 @@ class Joint:
     rest_rotation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     radius: float = 0.05
     channels: tuple[str, ...] = ROTATION_CHANNELS
+    rest_scale: np.ndarray = field(default_factory=lambda: np.ones(3))
 
     def __post_init__(self) -> None:
         if not valid_joint_name(self.name):
@@ -64,6 +71,10 @@ class Joint:
         object.__setattr__(
             self, "rest_rotation", _vec3(self.rest_rotation, f"joint {self.name} rest_rotation")
         )
+        scale = _vec3(self.rest_scale, f"joint {self.name} rest_scale")
+        if not np.all(scale != 0):
+            raise ValueError(f"joint {self.name} rest_scale must not be 0")
+        object.__setattr__(self, "rest_scale", scale)
         if not (np.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"joint {self.name} radius must be > 0")
         object.__setattr__(self, "channels", tuple(self.channels))
@@ -81,6 +92,7 @@ class Joint:
             and np.array_equal(self.rest_rotation, other.rest_rotation)
             and self.radius == other.radius
             and self.channels == other.channels
+            and np.array_equal(self.rest_scale, other.rest_scale)
         )
 
     __hash__ = None  # type: ignore[assignment]
@@ -157,7 +169,8 @@ class Fin:
 
 @dataclass(frozen=True)
 class Rig:
-    """A character: joints listed parents first, an optional lofted ``body`` and ``fins``."""
+    """A character: joints listed parents first, an optional lofted ``body`` and ``fins``,
+    and, for a character read from a file, its ``skin`` (the mesh the joints deform)."""
 
     name: str
     joints: tuple[Joint, ...]
@@ -166,6 +179,7 @@ class Rig:
     body: Body | None = None
     fins: tuple[Fin, ...] = ()
     metadata: dict[str, Any] = field(default_factory=dict)
+    skin: Skin | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -183,6 +197,9 @@ class Rig:
             seen[j.name] = len(seen)
         if not self.joints:
             raise ValueError("a rig needs at least one joint")
+        if self.skin is not None and self.skin.joint_count > len(self.joints):
+            raise ValueError(f"the skin names joint {self.skin.joint_count - 1}; the rig has "
+                             f"{len(self.joints)} joints")
         refs = ([s.joint for s in self.body.sections] if self.body else []) + [
             f.joint for f in self.fins
         ]
@@ -264,6 +281,83 @@ def _frame_count(values: Mapping[str, Any]) -> tuple[int, dict[str, np.ndarray]]
     return n, arrays
 
 
+def _cached(rig: Rig, key: str, make: Any) -> Any:
+    # A rig is immutable: what is derived from its joints is computed once per rig.
+    value = rig.__dict__.get(key)
+    if value is None:
+        value = make(rig)
+        object.__setattr__(rig, key, value)
+    return value
+
+
+def _rest_parts(rig: Rig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rest = np.array([j.rest_rotation for j in rig.joints], dtype=float)
+    rot = euler_matrices(rest[:, 0], rest[:, 1], rest[:, 2])
+    scale = np.array([j.rest_scale for j in rig.joints])[:, None, :]
+    m = np.zeros((len(rig.joints), 4, 4))
+    m[:, :3, :3] = rot * scale
+    m[:, :3, 3] = [j.offset for j in rig.joints]
+    m[:, 3, 3] = 1.0
+    for a in (rot, scale, m):
+        a.setflags(write=False)
+    return rot, scale, m
+
+
+def rest_matrices(rig: Rig) -> np.ndarray:
+    """Each joint's rest local transform ``T(offset) @ R_rest @ S_rest``: ``(joints, 4, 4)``."""
+    return _cached(rig, "_rest_parts", _rest_parts)[2]
+
+
+def _make_levels(rig: Rig) -> list[tuple[np.ndarray, np.ndarray]]:
+    parents = rig.parents
+    depth = np.zeros(parents.size, dtype=int)
+    for j, p in enumerate(parents):
+        depth[j] = 0 if p < 0 else depth[p] + 1
+    return [(np.nonzero(depth == d)[0], parents[depth == d]) for d in range(int(depth.max()) + 1)]
+
+
+def _levels(rig: Rig) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Joint indices grouped by depth, each with its parents' indices (roots first)."""
+    return _cached(rig, "_fk_levels", _make_levels)
+
+
+def _channel_columns(rig: Rig, values: Mapping[str, Any]
+                     ) -> tuple[int, np.ndarray | None, np.ndarray | None]:
+    """Frame count and the per-frame (frames, joints, 3) rotation / translation avars, each
+    None when no avar of that kind is given."""
+    n, arrays = _frame_count(values)
+    rot: np.ndarray | None = None
+    trans: np.ndarray | None = None
+    for j, joint in enumerate(rig.joints):
+        for c in joint.channels:
+            a = arrays.get(f"{joint.name}.{c}")
+            if a is None:
+                continue
+            if c in ROTATION_CHANNELS:
+                if rot is None:
+                    rot = np.zeros((n, len(rig.joints), 3))
+                rot[:, j, ROTATION_CHANNELS.index(c)] = a
+            else:
+                if trans is None:
+                    trans = np.zeros((n, len(rig.joints), 3))
+                trans[:, j, TRANSLATION_CHANNELS.index(c)] = a
+    return n, rot, trans
+
+
+def local_matrices(rig: Rig, values: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Every joint's local transform ``(frames, joints, 4, 4)`` for the avar ``values``
+    (the rules of :func:`forward_kinematics`)."""
+    n, rot, trans = _channel_columns(rig, values)
+    rest_rot, scale, rest = _cached(rig, "_rest_parts", _rest_parts)
+    local = np.broadcast_to(rest, (n, *rest.shape)).copy()
+    if rot is not None:
+        r = euler_matrices(rot[..., 0], rot[..., 1], rot[..., 2])
+        local[:, :, :3, :3] = (rest_rot @ r) * scale
+    if trans is not None:
+        local[:, :, :3, 3] += trans
+    return local
+
+
 def forward_kinematics(rig: Rig, values: Mapping[str, np.ndarray]) -> np.ndarray:
     """World matrices ``(frames, joints, 4, 4)`` of every joint for each frame.
 
@@ -272,29 +366,14 @@ def forward_kinematics(rig: Rig, values: Mapping[str, np.ndarray]) -> np.ndarray
     All arrays of length > 1 must have the same length, the frame count
     (1 when every value is a scalar).
     """
-    n, arrays = _frame_count(values)
-    joints = rig.joints
-    world = np.empty((n, len(joints), 4, 4))
-    zeros = np.zeros(n)
-
-    def channel(joint: Joint, c: str) -> np.ndarray:
-        if c not in joint.channels:
-            return zeros
-        a = arrays.get(f"{joint.name}.{c}")
-        return zeros if a is None else np.broadcast_to(a, (n,))
-
-    for j, joint in enumerate(joints):
-        rest = euler_matrices(*joint.rest_rotation)
-        local = np.zeros((n, 4, 4))
-        local[:, :3, :3] = rest @ euler_matrices(*(channel(joint, c) for c in ROTATION_CHANNELS))
-        local[:, :3, 3] = joint.offset + np.stack(
-            [channel(joint, c) for c in TRANSLATION_CHANNELS], axis=-1
-        )
-        local[:, 3, 3] = 1.0
-        if joint.parent is None:
-            world[:, j] = local
+    local = local_matrices(rig, values)
+    world = np.empty_like(local)
+    for joints, parents in _levels(rig):
+        # Depth 0 holds exactly the roots; every deeper joint has its parent one level up.
+        if parents[0] < 0:
+            world[:, joints] = local[:, joints]
         else:
-            world[:, j] = world[:, rig.index(joint.parent)] @ local
+            world[:, joints] = world[:, parents] @ local[:, joints]
     return world
 
 
