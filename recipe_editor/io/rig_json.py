@@ -4,17 +4,23 @@ Loading checks, like the recipe and shot loaders: size and strict JSON, ``format
 ``version``, the JSON Schema ``resources/schemas/rig-v1.schema.json`` (every structural
 problem, each with its JSON path), and the rules a schema cannot say (a parent is an
 earlier joint, joint names are unique, body sections follow a parent-child chain, sections
-and fins name existing joints).  Every problem found is raised together as one
+and fins name existing joints, a rest scale holds no 0).  A rig read from a character
+file names it (``skin.source``) and its skin is read from there.  Every problem found is raised together as one
 :class:`~recipe_editor.io.errors.LoadError`.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import replace
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from recipe_editor.core.limits import MAX_RIG_BYTES
 from recipe_editor.core.rig import ROTATION_CHANNELS, Body, Fin, Joint, Rig, Section
+from recipe_editor.core.skinning import Skin
 from recipe_editor.io.atomic import atomic_write_text
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.jsonload import (
@@ -40,7 +46,8 @@ def rig_from_json(obj: Any, file: str) -> Rig:
         raise LoadError(sort_problems(problems, obj))
     joints = tuple(
         Joint(j["name"], j.get("parent"), j["offset"], j.get("rest_rotation", [0.0, 0.0, 0.0]),
-              float(j.get("radius", 0.05)), tuple(j.get("channels", ROTATION_CHANNELS)))
+              float(j.get("radius", 0.05)), tuple(j.get("channels", ROTATION_CHANNELS)),
+              j.get("rest_scale", [1.0, 1.0, 1.0]))
         for j in obj["joints"])
     body = None
     if obj.get("body") is not None:
@@ -51,11 +58,37 @@ def rig_from_json(obj: Any, file: str) -> Rig:
                                    for s in b["sections"]))
     fins = tuple(Fin(f["name"], f["joint"], f["kind"], f["outline"]) for f in obj.get("fins", []))
     try:
-        return Rig(name=obj["name"], joints=joints, character=obj.get("character", obj["name"]),
-                   description=obj.get("description", ""), body=body, fins=fins,
-                   metadata=dict(obj.get("metadata", {})))
+        rig = Rig(name=obj["name"], joints=joints, character=obj.get("character", obj["name"]),
+                  description=obj.get("description", ""), body=body, fins=fins,
+                  metadata=dict(obj.get("metadata", {})))
     except ValueError as e:
         raise LoadError(Problem(file, "$", str(e))) from None
+    if obj.get("skin") is not None:
+        rig = replace(rig, skin=_read_skin(rig, obj["skin"]["source"], file))
+    return rig
+
+
+def _read_skin(rig: Rig, source: str, file: str) -> Skin:
+    """The skin of the character file ``source`` (relative to the rig file), whose joints
+    must be this rig's."""
+    from recipe_editor.io.character import read_character
+
+    where = "$.skin.source"
+    if Path(source).is_absolute() or "://" in source:
+        raise LoadError(Problem(file, where, f"{source!r} must be a path relative to the rig "
+                                "file"))
+    try:
+        character = read_character(Path(file).parent / source)
+    except LoadError as exc:
+        raise LoadError(Problem(file, where, f"cannot read the skin from {source}: "
+                                f"{exc.summary(1)}")) from None
+    skin = character.rig.skin
+    if skin is None:
+        raise LoadError(Problem(file, where, f"{source} has no skinned mesh"))
+    if character.rig.joint_names != rig.joint_names:
+        raise LoadError(Problem(file, where, f"{source} has other joints than this rig "
+                                "(was it changed since the rig was written?)"))
+    return replace(skin, source=source)
 
 
 def _items(obj: Any, key: str) -> list[tuple[int, dict[str, Any]]]:
@@ -76,6 +109,10 @@ def _rule_problems(obj: dict[str, Any], file: str) -> list[Problem]:
         if parent is not None and isinstance(parent, str) and parent not in names:
             out.append(Problem(file, f"$.joints[{i}].parent",
                                f"parent {parent!r} must name an earlier joint (or be null)"))
+        scale = j.get("rest_scale")
+        if isinstance(scale, list) and 0 in scale:
+            out.append(Problem(file, f"$.joints[{i}].rest_scale",
+                               "must not hold 0 (the joint could not be posed)"))
         if not isinstance(name, str):
             continue
         if name in names:
@@ -121,6 +158,8 @@ def rig_to_json(rig: Rig) -> dict[str, Any]:
                 "parent": j.parent,
                 "offset": [float(x) for x in j.offset],
                 "rest_rotation": [float(x) for x in j.rest_rotation],
+                **({} if np.all(j.rest_scale == 1.0)
+                   else {"rest_scale": [float(x) for x in j.rest_scale]}),
                 "radius": float(j.radius),
                 "channels": list(j.channels),
             }
@@ -142,6 +181,8 @@ def rig_to_json(rig: Rig) -> dict[str, Any]:
          "outline": [[float(x) for x in pt] for pt in f.outline]}
         for f in rig.fins
     ]
+    if rig.skin is not None and rig.skin.source:
+        out["skin"] = {"source": rig.skin.source}
     out["metadata"] = rig.metadata
     return out
 

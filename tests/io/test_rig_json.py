@@ -139,3 +139,48 @@ def test_optional_fields_take_their_defaults(tmp_path: Path) -> None:
     assert rig.character == "stick" and rig.body is None and rig.fins == ()
     assert rig.joints[1].channels == ("rx", "ry", "rz") and rig.joints[1].radius == 0.05
     assert rig_to_json(rig)["joints"][1]["rest_rotation"] == [0.0, 0.0, 0.0]
+
+
+# ---------------------------------------------------------------- characters read from files
+
+CHARACTERS = Path(__file__).resolve().parents[1] / "data" / "characters"
+
+
+def test_a_character_rig_saves_with_its_skin_source_and_rest_scales(tmp_path: Path) -> None:
+    import shutil
+    from dataclasses import replace
+
+    from recipe_editor.io.gltf import read_gltf
+
+    glb = tmp_path / "art" / "fox.glb"
+    glb.parent.mkdir()
+    shutil.copy(CHARACTERS / "quaternius_fox.glb", glb)
+    rig = read_gltf(glb).rig
+    assert rig.skin is not None
+    out = tmp_path / "shots" / "fox.rig.json"
+    out.parent.mkdir()
+    save_rig(replace(rig, skin=replace(rig.skin, source="../art/fox.glb")), out)
+    doc = json.loads(out.read_text(encoding="utf-8"))
+    assert doc["skin"] == {"source": "../art/fox.glb"}
+    assert any("rest_scale" in j for j in doc["joints"])
+    assert list(Draft202012Validator(SCHEMA).iter_errors(doc)) == []
+    again = load_rig(out)
+    assert again.joint_names == rig.joint_names and again.skin is not None
+    assert again.skin.vertex_count == 3752
+    for a, b in zip(again.joints, rig.joints, strict=True):
+        assert a == b
+    # The skin's file gone: one problem naming the rig file and the path.
+    glb.unlink()
+    with pytest.raises(LoadError) as info:
+        load_rig(out)
+    (problem,) = info.value.problems
+    assert problem.file == str(out) and problem.path == "$.skin.source"
+    assert "cannot read the skin from ../art/fox.glb" in problem.message
+
+
+def test_a_zero_rest_scale_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps({"format": "animation-rig", "version": 1, "name": "r", "joints": [
+        {"name": "a", "offset": [0, 0, 0], "rest_scale": [1, 0, 1]}]}), encoding="utf-8")
+    with pytest.raises(LoadError, match="must not hold 0"):
+        load_rig(path)
