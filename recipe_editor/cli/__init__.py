@@ -19,6 +19,11 @@ EXIT_BAD_INPUT = 1
 EXIT_USAGE = 2
 
 
+def _add_clip(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--clip", metavar="NAME",
+                   help="the clip of a glTF, BVH or UsdSkel file (default: its first)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser for every command in the spec."""
     p = argparse.ArgumentParser(
@@ -35,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--frame", type=float, metavar="F", help="current frame")
     g.add_argument("--screenshot", metavar="PNG",
                    help="render the main window once to PNG and exit")
+    _add_clip(g)
 
     a = sub.add_parser("apply", help="apply a recipe to shots, authoring every target as a spline")
     a.add_argument("recipe", metavar="RECIPE")
@@ -43,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output shot (.json, .usda, .usdc, .usd); "
                    "a folder when several shots are given")
     _usd_layout_option(a)
+    _add_clip(a)
 
     e = sub.add_parser("extract", help="extract a one-ingredient recipe from example shots")
     e.add_argument("shots", nargs="+", metavar="SHOT")
@@ -53,20 +60,37 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--highpass", type=float, metavar="PERIOD")
     e.add_argument("-o", "--output", metavar="RECIPE",
                    help="recipe JSON (stdout without it); a folder when several shots are given")
+    _add_clip(e)
 
     s = sub.add_parser("sample", help="evaluate avars at frames")
     s.add_argument("shot", metavar="SHOT")
     s.add_argument("--avars", required=True, metavar="A,B,...")
     s.add_argument("--frames", required=True, metavar="START:END[:STEP]")
     s.add_argument("--format", choices=["csv", "json"], default="csv")
+    _add_clip(s)
 
     v = sub.add_parser("validate", help="check recipe and shot files; prints every problem")
     v.add_argument("files", nargs="+", metavar="FILE")
+    _add_clip(v)
 
     c = sub.add_parser("convert", help="convert a shot between JSON and OpenUSD")
     c.add_argument("input", metavar="IN")
     c.add_argument("output", metavar="OUT")
     _usd_layout_option(c)
+    _add_clip(c)
+
+    i = sub.add_parser("import", help="a glTF, BVH or UsdSkel character's clip as a shot "
+                       "and its rig")
+    i.add_argument("file", metavar="FILE", help="a glTF (.glb, .gltf), BVH or UsdSkel file")
+    i.add_argument("--list", action="store_true", help="print the clips and joints and exit")
+    _add_clip(i)
+    i.add_argument("--fps", type=float, metavar="F",
+                   help="resample at F frames per second (default: the clip's key rate)")
+    i.add_argument("--keys", choices=["all", "reduce"], default="all",
+                   help="all: every key a baked sample; reduce: splines with few knots")
+    i.add_argument("--tolerance", type=float, default=0.05, metavar="DEG",
+                   help="--keys reduce fits rotations within DEG degrees (default 0.05)")
+    i.add_argument("-o", "--output", metavar="SHOT", help="the shot to write")
     return p
 
 

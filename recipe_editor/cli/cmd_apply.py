@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     problems: list[Problem] = []
     for shot_path, out_path in progress(list(zip(args.shots, outputs, strict=True)), "apply"):
         try:
-            shot = load_shot(shot_path)
+            shot = load_shot(shot_path, clip=args.clip)
             save_shot(applied_shot(recipe, shot), out_path, usd_layout=args.usd_layout)
         except LoadError as exc:
             problems.extend(exc.problems)

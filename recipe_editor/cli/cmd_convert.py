@@ -8,17 +8,18 @@ from pathlib import Path
 
 from recipe_editor.cli._common import fail_with_problems
 from recipe_editor.io.errors import Problem
-from recipe_editor.io.shots import SHOT_SUFFIXES, load_shot, save_shot
+from recipe_editor.io.shots import READABLE_SUFFIXES, SHOT_SUFFIXES, load_shot, save_shot
 
 
 def run(args: argparse.Namespace) -> int:
     """Read IN, write OUT atomically; 2 for an unsupported extension, 1 for a bad IN."""
-    for role, path in (("IN", args.input), ("OUT", args.output)):
-        if Path(path).suffix.lower() not in SHOT_SUFFIXES:
+    for role, path, suffixes in (("IN", args.input, READABLE_SUFFIXES),
+                                 ("OUT", args.output, SHOT_SUFFIXES)):
+        if Path(path).suffix.lower() not in suffixes:
             print(f"recipe-editor convert: error: {role} {path!r} must end in one of "
-                  f"{', '.join(SHOT_SUFFIXES)}", file=sys.stderr)
+                  f"{', '.join(suffixes)}", file=sys.stderr)
             return 2
-    shot = load_shot(args.input)
+    shot = load_shot(args.input, clip=args.clip)
     try:
         save_shot(shot, args.output, usd_layout=args.usd_layout)
     except OSError as exc:

@@ -24,15 +24,16 @@ from recipe_editor.io.errors import LoadError, Problem
 CARRIED_METADATA = ("attribution", "licence", "license", "source")
 
 
-def load_example_shot(path: str) -> Shot:
-    """A shot from JSON, OpenUSD or (by its ``.csv`` extension) a per-frame CSV."""
+def load_example_shot(path: str, clip: str | None = None) -> Shot:
+    """A shot from JSON, OpenUSD, a character file's ``clip`` or (by its ``.csv``
+    extension) a per-frame CSV."""
     if Path(path).suffix.lower() == ".csv":
         from recipe_editor.io.csv_import import load_csv_shot
 
         return load_csv_shot(path)
     from recipe_editor.io.shots import load_shot
 
-    return load_shot(path)
+    return load_shot(path, clip=clip)
 
 
 def rounded(ingredient: Ingredient) -> Ingredient:
@@ -118,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     problems: list[Problem] = []
     for path in progress(shots, "extract"):
         try:
-            shot = load_example_shot(path)
+            shot = load_example_shot(path, getattr(args, "clip", None))
             extraction = extract_ingredient(
                 shot, args.source, targets, min_shift=args.min_shift, max_shift=args.max_shift,
                 highpass=args.highpass, name=args.source.rpartition(".")[0] or args.source,

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     if not names:
         print("recipe-editor sample: error: --avars names no avar", file=sys.stderr)
         return 2
-    shot = load_shot(args.shot)
+    shot = load_shot(args.shot, clip=args.clip)
     missing = [n for n in names if n not in shot.avars]
     if missing:
         known = ", ".join(list(shot.avars)[:12]) + (", ..." if len(shot.avars) > 12 else "")

@@ -1,7 +1,8 @@
 """``recipe-editor validate FILE...``: check recipe and shot files, printing every problem.
 
 A JSON file is a recipe, a shot or a rig by its ``format`` key; ``.usda``/``.usdc``/``.usd``
-files are shots. Good files print ``FILE: ok`` on stdout; each problem of a bad one
+files are shots; glTF, BVH and UsdSkel files are characters (their ``--clip`` is read).
+Good files print ``FILE: ok`` on stdout; each problem of a bad one
 goes to stderr on its own line. One bad file never stops the others.
 """
 
@@ -14,12 +15,17 @@ from pathlib import Path
 from recipe_editor.cli._common import fail_with_problems
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.jsonload import MAX_RECIPE_BYTES, MAX_SHOT_BYTES, read_json
-from recipe_editor.io.shots import JSON_SUFFIXES, is_usd_path
+from recipe_editor.io.shots import JSON_SUFFIXES, is_character_file, is_usd_path, load_shot
 
 
-def validate_file(path: str) -> list[Problem]:
-    """Every problem in ``path`` (empty when it loads cleanly); never raises LoadError."""
+def validate_file(path: str, clip: str | None = None) -> list[Problem]:
+    """Every problem in ``path`` (empty when it loads cleanly); never raises LoadError.
+    A character file (glTF, BVH, UsdSkel) is read whole and its ``clip`` (default: the
+    first) made a shot."""
     try:
+        if is_character_file(path):
+            load_shot(path, clip=clip)
+            return []
         if is_usd_path(path):
             from recipe_editor.io.usd import read_usd
 
@@ -57,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     """Validate every file; 0 when all are good, 1 when any is bad."""
     status = 0
     for path in args.files:
-        problems = validate_file(path)
+        problems = validate_file(path, args.clip)
         if problems:
             fail_with_problems(problems)
             status = 1

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -50,6 +51,8 @@ MAX_FRAMES = 1_000_000
 GLTF_SUFFIXES = (".glb", ".gltf")
 BVH_SUFFIXES = (".bvh",)
 CHARACTER_SUFFIXES = GLTF_SUFFIXES + BVH_SUFFIXES
+#: OpenUSD files: a character when they hold a UsdSkel Skeleton.
+USD_SUFFIXES = (".usda", ".usdc", ".usd")
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,6 +127,41 @@ class Character:
                 return c
         raise LoadError(Problem(self.path, "", f"no clip named {name!r}; the clips are "
                                 f"{', '.join(self.clip_names)}"))
+
+
+_WHITESPACE = re.compile(r"\s")
+
+
+def clean_joint_name(raw: str) -> str:
+    """A rig joint name for a name in a file: whitespace, and a dot at either end or doubled,
+    become ``_xHHHH_`` escapes (the USD prim-name escaping); ``""`` stays ``""``."""
+    if not raw:
+        return ""
+
+    def esc(ch: str) -> str:
+        return f"_x{ord(ch):04X}_"
+
+    out = _WHITESPACE.sub(lambda m: esc(m.group(0)), raw)
+    out = out.replace("..", "." + esc("."))
+    if out.startswith("."):
+        out = esc(".") + out[1:]
+    if out.endswith("."):
+        out = out[:-1] + esc(".")
+    return out
+
+
+def unique_names(raw: list[str], fallback: str) -> list[str]:
+    """``clean_joint_name`` of each; empty ones become ``<fallback><i>`` and repeats get
+    ``_<i>`` after them (``i`` the position in ``raw``)."""
+    used: set[str] = set()
+    out = []
+    for i, r in enumerate(raw):
+        name = clean_joint_name(r) or f"{fallback}{i}"
+        if name in used:
+            name = f"{name}_{i}"
+        used.add(name)
+        out.append(name)
+    return out
 
 
 # ---------------------------------------------------------------- quaternions and tracks
@@ -358,7 +396,8 @@ def is_character_path(path: str | os.PathLike[str]) -> bool:
 
 
 def read_character(path: str | os.PathLike[str]) -> Character:
-    """The character in a glTF, BVH or UsdSkel file, by suffix; LoadError otherwise."""
+    """The character in a glTF, BVH or UsdSkel (OpenUSD) file, by suffix; LoadError
+    otherwise."""
     suffix = Path(path).suffix.lower()
     if suffix in GLTF_SUFFIXES:
         from recipe_editor.io.gltf import read_gltf
@@ -368,5 +407,9 @@ def read_character(path: str | os.PathLike[str]) -> Character:
         from recipe_editor.io.bvh import read_bvh
 
         return read_bvh(path)
+    if suffix in USD_SUFFIXES:
+        from recipe_editor.io.usdskel import read_usdskel
+
+        return read_usdskel(path)
     raise LoadError(Problem(str(path), "", f"not a character file ({suffix or 'no suffix'}); "
-                            f"expected one of {', '.join(CHARACTER_SUFFIXES)}"))
+                            f"expected one of {', '.join(CHARACTER_SUFFIXES + USD_SUFFIXES)}"))

@@ -56,6 +56,7 @@ from recipe_editor.io.character import (
     Clip,
     Track,
     character_size,
+    clean_joint_name,
     quaternions_to_euler,
 )
 from recipe_editor.io.errors import LoadError, Problem
@@ -72,6 +73,8 @@ MAX_ACCESSOR_COUNT = 50_000_000
 MAX_NODES = 100_000
 #: Texture images larger than this (pixels) are not decoded (the mesh gets the factor alone).
 MAX_IMAGE_PIXELS = 64 * 1024 * 1024
+#: Every number read (offsets, key values, points) is within this magnitude, as in shots.
+MAX_MAGNITUDE = 1e12
 #: How far a quaternion may be from unit length and still be normalised.
 QUATERNION_TOLERANCE = 1e-3
 
@@ -90,12 +93,16 @@ _FLOAT = 5126
 _ARRAYS = ("nodes", "accessors", "bufferViews", "buffers", "animations", "skins", "meshes",
            "materials", "textures", "images", "scenes")
 _URL = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
-_NAME_BAD = re.compile(r"\s")
 
 
 def read_gltf(path: str | os.PathLike[str]) -> Character:
     """The character in a ``.glb`` / ``.gltf`` file; :class:`LoadError` for anything wrong."""
-    return _Reader(Path(path)).character()
+    reader = _Reader(Path(path))
+    try:
+        return reader.character()
+    except ValueError as exc:
+        # The rig's own rules (a joint name, a skin index) caught what the checks here missed.
+        raise reader.fail("", f"cannot make a character of it: {exc}") from None
 
 
 def _get(obj: Any, name: str, default: Any = None) -> Any:
@@ -137,9 +144,15 @@ class _Reader:
         if not isinstance(value, list | tuple) or len(value) != n or not all(
                 isinstance(x, int | float) and not isinstance(x, bool) for x in value):
             raise self.fail(where, f"must be a list of {n} numbers")
-        a = np.array(value, dtype=float)
+        try:
+            a = np.array(value, dtype=float)
+        except OverflowError:
+            raise self.fail(where, "holds a number too large for a double") from None
         if not np.all(np.isfinite(a)):
             raise self.fail(where, "holds NaN or an infinite number")
+        if np.any(np.abs(a) > MAX_MAGNITUDE):
+            raise self.fail(where, f"holds a number out of range: must be in "
+                            f"[-{MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
         return a
 
     def unit_quaternions(self, q: np.ndarray, where: str, tolerance: float) -> np.ndarray:
@@ -344,9 +357,9 @@ class _Reader:
         aw = f"$.accessors[{i}]"
         ctype, atype = _get(acc, "componentType"), _get(acc, "type")
         count, normalized = _get(acc, "count"), bool(_get(acc, "normalized") or False)
-        if ctype not in _COMPONENTS:
+        if not _is_int(ctype) or ctype not in _COMPONENTS:
             raise self.fail(f"{aw}.componentType", f"{ctype!r} is not a glTF component type")
-        if atype not in _TYPES:
+        if not isinstance(atype, str) or atype not in _TYPES:
             raise self.fail(f"{aw}.type", f"{atype!r} is not a glTF accessor type")
         if atype not in types or (components is not None and ctype not in components):
             raise self.fail(aw, f"is {atype} of component type {ctype}; expected "
@@ -390,6 +403,9 @@ class _Reader:
                 out = out / top if dtype.startswith("<u") else np.maximum(out / top, -1.0)
             if not np.all(np.isfinite(out)):
                 raise self.fail(aw, "holds NaN or an infinite number")
+            if np.any(np.abs(out) > MAX_MAGNITUDE):
+                raise self.fail(aw, f"holds a number out of range: must be in "
+                                f"[-{MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
         else:
             if ctype == _FLOAT:
                 raise self.fail(aw, "holds floats where whole numbers are needed")
@@ -410,7 +426,7 @@ class _Reader:
         if ind is None or val is None:
             raise self.fail(sw, "needs indices and values")
         itype = _get(ind, "componentType")
-        if itype not in (5121, 5123, 5125):
+        if not _is_int(itype) or itype not in (5121, 5123, 5125):
             raise self.fail(f"{sw}.indices.componentType", f"{itype!r} must be 5121, 5123 or "
                             "5125")
         idx = self._plain(_get(ind, "bufferView"), _get(ind, "byteOffset") or 0, k,
@@ -479,7 +495,7 @@ class _Reader:
             joints.append(Joint(names[n], None if p < 0 else names[p], t, euler,
                                 channels=channels, rest_scale=s))
         stem = self.path.stem
-        rig_name = _clean_name(stem) or "character"
+        rig_name = clean_joint_name(stem) or "character"
         rig = Rig(name=rig_name, joints=tuple(joints), character=rig_name,
                   description=f"read from {self.path.name}",
                   metadata={"source": self.path.name})
@@ -528,11 +544,18 @@ class _Reader:
         roots = _get(doc.scenes[s], "nodes") or []
         if not isinstance(roots, list):
             raise self.fail(f"$.scenes[{s}].nodes", "must be a list")
-        return [self.index(r, doc.nodes, f"$.scenes[{s}].nodes[{k}]", "node")
-                for k, r in enumerate(roots)]
+        out = [self.index(r, doc.nodes, f"$.scenes[{s}].nodes[{k}]", "node")
+               for k, r in enumerate(roots)]
+        if len(set(out)) != len(out):
+            raise self.fail(f"$.scenes[{s}].nodes", "names a node twice")
+        return out
 
     def _scene_nodes(self, parents: list[int]) -> set[int]:
         roots = self._scene_roots()
+        for r in roots:
+            if parents[r] >= 0:
+                raise self.fail("$.scenes", f"node {r} is a scene root but also a child of "
+                                f"node {parents[r]}")
         if not self.doc.scenes:
             return set(range(len(parents)))
         children: dict[int, list[int]] = {}
@@ -566,7 +589,7 @@ class _Reader:
         used: set[str] = set()
         for n in order:
             raw = _get(self.doc.nodes[n], "name")
-            name = _clean_name(raw if isinstance(raw, str) else "") or f"node{n}"
+            name = clean_joint_name(raw if isinstance(raw, str) else "") or f"node{n}"
             if name in used:
                 name = f"{name}_{n}"
             used.add(name)
@@ -861,7 +884,8 @@ class _Reader:
                 cw = f"$.animations[{a}].channels[{c}]"
                 target = _get(ch, "target")
                 node, path = _get(target, "node"), _get(target, "path")
-                if node not in row or path not in ("translation", "rotation", "scale"):
+                if not _is_int(node) or node not in row or path not in ("translation",
+                                                                        "rotation", "scale"):
                     continue
                 s = self.index(_get(ch, "sampler"), samplers, f"{cw}.sampler", "sampler")
                 track = self._track(a, s, samplers[s], path)
@@ -919,24 +943,6 @@ class _Reader:
             else:
                 values = unit
         return Track(times.astype(float), values, interp)  # type: ignore[arg-type]
-
-
-def _clean_name(raw: str) -> str:
-    """A rig joint name for a node name: whitespace becomes ``_x0020_``-style escapes, dots
-    at either end and doubled are escaped the same way (the USD prim-name escaping)."""
-    if not raw:
-        return ""
-
-    def esc(ch: str) -> str:
-        return f"_x{ord(ch):04X}_"
-
-    out = _NAME_BAD.sub(lambda m: esc(m.group(0)), raw)
-    out = out.replace("..", "." + esc("."))
-    if out.startswith("."):
-        out = esc(".") + out[1:]
-    if out.endswith("."):
-        out = out[:-1] + esc(".")
-    return out
 
 
 def _decompose(m: np.ndarray, fail: Callable[[str], LoadError]

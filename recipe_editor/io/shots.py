@@ -1,4 +1,6 @@
-"""Shots in any supported file type, by extension: ``.json``, ``.usda``, ``.usdc``, ``.usd``."""
+"""Shots in any supported file type, by extension: ``.json``, ``.usda``, ``.usdc``, ``.usd``,
+and the character files a clip is read from (``.glb``, ``.gltf``, ``.bvh``, and a UsdSkel
+stage), with ``clip`` naming the clip (default: the file's first)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,10 @@ from recipe_editor.io.errors import LoadError, Problem
 JSON_SUFFIXES = (".json",)
 USD_SUFFIXES = (".usda", ".usdc", ".usd")
 SHOT_SUFFIXES = JSON_SUFFIXES + USD_SUFFIXES
+#: Files a shot is read from as one clip of a character (glTF, BVH).
+CHARACTER_SUFFIXES = (".glb", ".gltf", ".bvh")
+#: Every file ``load_shot`` reads.
+READABLE_SUFFIXES = SHOT_SUFFIXES + CHARACTER_SUFFIXES
 
 
 def _suffix(path: str | os.PathLike[str]) -> str:
@@ -23,14 +29,33 @@ def is_usd_path(path: str | os.PathLike[str]) -> bool:
     return _suffix(path) in USD_SUFFIXES
 
 
-def _unknown(path: str | os.PathLike[str]) -> Problem:
+def _unknown(path: str | os.PathLike[str], suffixes: tuple[str, ...] = SHOT_SUFFIXES) -> Problem:
     return Problem(str(path), "", f"unknown shot file type {_suffix(path) or '(no extension)'!r}; "
-                   f"expected one of {', '.join(SHOT_SUFFIXES)}")
+                   f"expected one of {', '.join(suffixes)}")
 
 
-def load_shot(path: str | os.PathLike[str]) -> Shot:
-    """Read a shot from JSON or OpenUSD by extension, or raise :class:`LoadError`."""
+def is_character_file(path: str | os.PathLike[str]) -> bool:
+    """True for a file a shot is read from as a character's clip (glTF, BVH, UsdSkel)."""
+    if _suffix(path) in CHARACTER_SUFFIXES:
+        return True
+    if _suffix(path) in USD_SUFFIXES:
+        from recipe_editor.io.usdskel import has_skeleton
+
+        return has_skeleton(path)
+    return False
+
+
+def load_shot(path: str | os.PathLike[str], *, clip: str | None = None) -> Shot:
+    """Read a shot from JSON or OpenUSD by extension, or one clip (``clip``, default the
+    first) of a character file; raise :class:`LoadError` for anything else."""
     suffix = _suffix(path)
+    if is_character_file(path):
+        from recipe_editor.io.character import clip_shot, read_character
+
+        return clip_shot(read_character(path), clip)
+    if clip is not None:
+        raise LoadError(Problem(str(path), "", f"--clip {clip!r}: a shot file has no clips "
+                                "(only glTF, BVH and UsdSkel files do)"))
     if suffix in JSON_SUFFIXES:
         from recipe_editor.io.shot_json import load_shot_json
 
@@ -39,7 +64,7 @@ def load_shot(path: str | os.PathLike[str]) -> Shot:
         from recipe_editor.io.usd import read_usd
 
         return read_usd(path)
-    raise LoadError(_unknown(path))
+    raise LoadError(_unknown(path, READABLE_SUFFIXES))
 
 
 def save_shot(shot: Shot, path: str | os.PathLike[str], *, usd_layout: str | None = None,

@@ -19,13 +19,17 @@ from recipe_editor.cli.cmd_validate import validate_file
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.shot_json import load_shot_json
+from recipe_editor.io.shots import load_shot
 from recipe_editor.io.usd import read_usd
 
 BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 GOOD = Path(__file__).resolve().parents[1] / "data" / "good"
 EXPECTED: dict[str, dict[str, Any]] = json.loads((BAD / "expected.json").read_text("utf-8"))
 # validate checks recipes and shots (cli.md); a rig is refused by its format.
-LOADERS = {"recipe": load_recipe, "shot": load_shot_json, "usd": read_usd}
+LOADERS = {"recipe": load_recipe, "shot": load_shot_json, "usd": read_usd,
+           "gltf": load_shot, "bvh": load_shot}
+# A "character" case is a good shot that holds no character: only import refuses it.
+VALIDATED = sorted(n for n, e in EXPECTED.items() if e["kind"] != "character")
 CLI_EXE = Path(sys.executable).with_name("recipe-editor")
 
 
@@ -48,7 +52,7 @@ def _expected_problems(name: str) -> list[str]:
 
 def test_validate_reports_every_corpus_file_in_one_call(capsys: pytest.CaptureFixture[str]
                                                         ) -> None:
-    names = sorted(EXPECTED)
+    names = VALIDATED
     files = [str(BAD / n) for n in names]
     status = main(["validate", *files])
     out, err = capsys.readouterr()
@@ -80,7 +84,7 @@ def test_validate_mixes_good_and_bad_files(capsys: pytest.CaptureFixture[str]) -
 
 
 def test_validate_file_never_raises_on_the_corpus() -> None:
-    for name in EXPECTED:
+    for name in VALIDATED:
         assert validate_file(str(BAD / name)), name
 
 

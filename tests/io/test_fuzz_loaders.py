@@ -16,6 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
@@ -23,6 +24,7 @@ from hypothesis import strategies as st
 from recipe_editor.cli.cmd_validate import validate_file
 from recipe_editor.core.rig import Rig
 from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.io.character import Character, clip_shot, read_character
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.recipe_json import dump_recipe, load_recipe
 from recipe_editor.io.rig_json import dump_rig, load_rig
@@ -219,6 +221,11 @@ def _check_loaded(value: Any) -> None:
         dump_shot(value)
     elif isinstance(value, Rig):
         dump_rig(value)
+    elif isinstance(value, Character):
+        dump_rig(value.rig)
+        skin = value.rig.skin
+        if skin is not None:
+            assert np.all(np.isfinite(skin.points)) and np.all(np.isfinite(skin.inverse_bind))
     else:
         for ing in value.ingredients:
             for t in ing.targets:
@@ -357,3 +364,111 @@ def test_usda_mutations_only_raise_load_error(data: st.DataObject, usda_seeds: d
     path = fuzz_dir / "mutated.usda"
     path.write_bytes(blob)
     load_or_refuse(read_usd, path)
+
+
+# ---------------------------------------------------------------- characters: glTF and BVH
+
+
+def _gltf_seed() -> tuple[dict[str, Any], bytes]:
+    """A skinned two-bone character with a rotation and a translation clip, a triangle and a
+    material: the JSON (buffer as a data: URI) and the same file as ``.glb`` bytes."""
+    import base64
+    import tempfile
+
+    from scipy.spatial.transform import Rotation
+
+    from tests.io.gltf_builder import two_bone
+
+    b = two_bone()
+    times = b.accessor([0.0, 0.5, 1.0])
+    turn = b.accessor(Rotation.from_euler("z", [[0.0], [45.0], [90.0]], degrees=True).as_quat(),
+                      5126, "VEC4")
+    slide = b.accessor([[0, 1, 0], [0.5, 1, 0], [0, 1, 0]], 5126, "VEC3")
+    b.animation("swing", [(1, "rotation", times, turn, "LINEAR"),
+                          (1, "translation", times, slide, "STEP")])
+    points = b.accessor([[0, 0, 0], [1, 1, 0], [0, 2, 0]], 5126, "VEC3")
+    joints = b.accessor([[0, 0, 0, 0], [0, 1, 0, 0], [1, 0, 0, 0]], 5121, "VEC4")
+    weights = b.accessor([[1, 0, 0, 0], [0.5, 0.5, 0, 0], [1, 0, 0, 0]], 5126, "VEC4")
+    indices = b.accessor([0, 1, 2], 5123, "SCALAR")
+    b.doc["meshes"] = [{"primitives": [{"attributes": {"POSITION": points, "JOINTS_0": joints,
+                                                       "WEIGHTS_0": weights},
+                                        "indices": indices, "material": 0}]}]
+    b.doc["materials"] = [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.2, 0.1, 1]}}]
+    b.node("body", parent=None)
+    b.doc["nodes"][-1].update(mesh=0, skin=0)
+    with tempfile.TemporaryDirectory() as tmp:
+        glb = b.glb(Path(tmp) / "seed.glb").read_bytes()
+    doc = b._finished()
+    doc["buffers"][0]["uri"] = ("data:application/octet-stream;base64,"
+                                + base64.b64encode(bytes(b.bin)).decode())
+    return doc, glb
+
+
+BVH_SEED = b"""HIERARCHY
+ROOT hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT spine
+  {
+    OFFSET 0 1 0
+    CHANNELS 3 Zrotation Yrotation Xrotation
+    End Site
+    {
+      OFFSET 0 1 0
+    }
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.0333333
+0 0 0 0 0 0 10 0 0
+0.5 0 0 5 0 0 20 -3 1
+1 0 0 10 0 0 30 -6 2
+"""
+
+GLTF_DOC, GLB_BYTES = _gltf_seed()
+GOOD_DOCS["gltf"] = {"seed.gltf": GLTF_DOC}
+CHARACTER_BYTES = {"seed.glb": GLB_BYTES, "seed.gltf": json.dumps(GLTF_DOC).encode(),
+                   "seed.bvh": BVH_SEED}
+
+
+def load_character_or_refuse(path: Path) -> Any:
+    """The character in ``path`` (each clip made a shot, checked like any), or None when
+    refused."""
+    character = load_or_refuse(read_character, path)
+    if character is not None:
+        for clip in character.clips:
+            load_or_refuse(lambda _p, c=clip.name: clip_shot(character, c), path)
+    return character
+
+
+def test_character_seeds_load(fuzz_dir: Path) -> None:
+    for name, data in CHARACTER_BYTES.items():
+        path = fuzz_dir / name
+        path.write_bytes(data)
+        character = read_character(path)
+        assert character.clips, name
+        for clip in character.clips:
+            _check_loaded(clip_shot(character, clip.name))
+        _check_loaded(character)
+
+
+@settings(max_examples=300, **FUZZ_SETTINGS)
+@given(data=st.data())
+def test_gltf_structural_mutations_only_raise_load_error(data: st.DataObject,
+                                                         fuzz_dir: Path) -> None:
+    _, text, _ = data.draw(structural_mutation("gltf"))
+    path = fuzz_dir / "mutant.gltf"
+    path.write_text(text, encoding="utf-8")
+    load_character_or_refuse(path)
+
+
+@settings(max_examples=300, **FUZZ_SETTINGS)
+@given(data=st.data())
+def test_character_byte_mutations_only_raise_load_error(data: st.DataObject,
+                                                        fuzz_dir: Path) -> None:
+    name, blob, _ = data.draw(byte_mutation(CHARACTER_BYTES))
+    path = fuzz_dir / f"mutant_bytes{Path(name).suffix}"
+    path.write_bytes(blob)
+    load_character_or_refuse(path)

@@ -302,3 +302,45 @@ def test_an_unknown_clip_names_the_clips(tmp_path: Path) -> None:
     character = read_gltf(rotation_file(tmp_path, 5126, False))
     with pytest.raises(LoadError, match="no clip named 'walk'; the clips are turn"):
         clip_shot(character, "walk")
+
+
+# ---------------------------------------------------------------- what is never read
+
+
+def test_a_uri_outside_the_folder_is_never_opened(tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    secret = tmp_path / "secret.bin"
+    secret.write_bytes(b"\0" * 64)
+    (tmp_path / "art").mkdir()
+    opened: list[Path] = []
+    real_open = Path.open
+
+    def spy(self: Path, *args: object, **kwargs: object):  # type: ignore[no-untyped-def]
+        opened.append(self.resolve())
+        return real_open(self, *args, **kwargs)
+
+    b = two_bone()
+    b.gltf(tmp_path / "art" / "fox.gltf", bin_name="../secret.bin")
+    # A symbolic link out of the folder is refused the same way.
+    (tmp_path / "art" / "link.bin").symlink_to(secret)
+    b.gltf(tmp_path / "art" / "linked.gltf", bin_name="link.bin")
+    monkeypatch.setattr(Path, "open", spy)
+    for name in ("fox.gltf", "linked.gltf"):
+        with pytest.raises(LoadError, match="leaves the file's folder"):
+            read_gltf(tmp_path / "art" / name)
+    assert secret.resolve() not in opened
+
+
+def test_a_data_uri_over_the_limit_is_refused_before_it_is_decoded(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import base64
+
+    from recipe_editor.io import gltf
+
+    path = two_bone().gltf(tmp_path / "big.gltf", data_uri=True)
+    monkeypatch.setattr(gltf, "MAX_DATA_URI_BYTES", 64)
+    monkeypatch.setattr(base64, "b64decode", lambda *a, **k: pytest.fail("decoded"))
+    with pytest.raises(LoadError) as info:
+        read_gltf(path)
+    (problem,) = info.value.problems
+    assert problem.path == "$.buffers[0].uri" and "the limit is" in problem.message

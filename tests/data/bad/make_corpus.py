@@ -419,11 +419,156 @@ customLayerData = {
     defaultPrim = "fish\""""), "avar 'tail.rz' is listed in customLayerData but its attribute "
                                 "is missing", ""),
     }
+    out.update(character_cases())
     return out
 
 
+def _f32(values: list[float]) -> str:
+    """A data: URI holding ``values`` as little-endian float32."""
+    import base64
+    import struct
+
+    data = struct.pack(f"<{len(values)}f", *values)
+    return "data:application/octet-stream;base64," + base64.b64encode(data).decode()
+
+
+# Two joints, root -> tip, a skin over both and one rotation clip; the buffer is a data: URI
+# of 14 float32: two key times (0, 1) and two quaternions, then four of padding.
+_TIMES_AND_QUATS = [0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.7071068, 0.7071068] + [0.0] * 4
+GLTF: dict[str, Any] = {
+    "asset": {"version": "2.0"},
+    "scene": 0,
+    "scenes": [{"nodes": [0]}],
+    "nodes": [{"name": "root", "children": [1]},
+              {"name": "tip", "translation": [0.0, 1.0, 0.0]},
+              {"name": "elsewhere"}],
+    "skins": [{"joints": [0, 1]}],
+    "buffers": [{"byteLength": 56, "uri": _f32(_TIMES_AND_QUATS)}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 8},
+                    {"buffer": 0, "byteOffset": 8, "byteLength": 32}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR"},
+                  {"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC4"}],
+    "animations": [{"name": "turn", "samplers": [{"input": 0, "output": 1}],
+                    "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]}],
+}
+
+BVH = """HIERARCHY
+ROOT hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT spine
+  {
+    OFFSET 0 1 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 1 0
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.0333333
+0 0 0 0 0 0 10 0 0
+0 0 0 0 0 0 20 0 0
+"""
+
+
+def character_cases() -> dict[str, tuple[str | bytes, str | list[str], str]]:
+    """Broken glTF and BVH files, and a USD stage that holds no character."""
+
+    def gltf(fn: Callable[[dict[str, Any]], Any]) -> str:
+        return _text(_edit(GLTF, fn))
+
+    def buffer_uri(uri: str) -> Callable[[dict[str, Any]], Any]:
+        return lambda d: d["buffers"][0].update(uri=uri)
+
+    def set_(path: list[Any], value: Any) -> Callable[[dict[str, Any]], Any]:
+        def fn(d: dict[str, Any]) -> None:
+            for key in path[:-1]:
+                d = d[key]
+            d[path[-1]] = value
+        return fn
+
+    return {
+        "gltf_buffer_uri_url.gltf": (gltf(buffer_uri("https://example.com/fox.bin")),
+                                     ["is a URL", "not opened"], "$.buffers[0].uri"),
+        "gltf_buffer_uri_parent.gltf": (gltf(buffer_uri("../fox.bin")),
+                                        "leaves the file's folder", "$.buffers[0].uri"),
+        "gltf_buffer_uri_absolute.gltf": (gltf(buffer_uri("/etc/hostname")),
+                                          "leaves the file's folder", "$.buffers[0].uri"),
+        "gltf_buffer_uri_escaped_parent.gltf": (gltf(buffer_uri("sub/%2e%2e/%2e%2e/fox.bin")),
+                                                "leaves the file's folder", "$.buffers[0].uri"),
+        "gltf_buffer_uri_file_scheme.gltf": (gltf(buffer_uri("file:///etc/hostname")),
+                                             "is a URL", "$.buffers[0].uri"),
+        "gltf_buffer_too_short.gltf": (gltf(set_(["buffers", 0, "byteLength"], 400)),
+                                       "holds 56 bytes; its byteLength says 400", "$.buffers[0]"),
+        "gltf_view_past_buffer.gltf": (gltf(set_(["bufferViews", 1, "byteOffset"], 40)),
+                                       "run past the end of buffer 0", "$.bufferViews[1]"),
+        "gltf_accessor_past_view.gltf": (gltf(set_(["accessors", 1, "count"], 3)),
+                                         "bufferView 1 has 32", "$.accessors[1]"),
+        "gltf_sparse_index_past_count.gltf": (gltf(set_(["accessors", 0, "sparse"], {
+            # The key times 0.0, 1.0 read as uint32 indices: 0 and 1065353216.
+            "count": 2, "indices": {"bufferView": 0, "componentType": 5125},
+            "values": {"bufferView": 0}})), "out of range: the accessor has 2 elements",
+            "$.accessors[0].sparse.indices"),
+        "gltf_skin_joint_outside_scene.gltf": (gltf(set_(["skins", 0, "joints"], [0, 1, 2])),
+                                               "node 2 is not in the scene",
+                                               "$.skins[0].joints[2]"),
+        "gltf_non_unit_quaternion.gltf": (gltf(set_(["nodes", 1, "rotation"], [0, 0, 0, 2])),
+                                          "is not a unit quaternion (length 2",
+                                          "$.nodes[1].rotation"),
+        "gltf_nan_quaternion_key.gltf": (gltf(buffer_uri(_f32(
+            [0.0, 1.0, 0.0, 0.0, 0.0, 1.0, float("nan"), 0.0, 0.0, 1.0] + [0.0] * 4))),
+            "holds NaN", "$.accessors[1]"),
+        "gltf_nan_rotation.gltf": (_raw(_edit(GLTF, set_(["nodes", 1, "rotation"],
+                                                          [0, 0, 0, "@nan@"])), "@nan@", "NaN"),
+                                   "holds NaN", "$.nodes[1].rotation"),
+        "gltf_channel_node_missing.gltf": (gltf(set_(["animations", 0, "channels", 0, "target",
+                                                      "node"], 9)),
+                                           "9 is not a node index (the file has 3)",
+                                           "$.animations[0].channels[0].target.node"),
+        "gltf_version_1.gltf": (gltf(set_(["asset", "version"], "1.0")),
+                                "glTF version '1.0'; this reads glTF 2.0", "$.asset.version"),
+        "gltf_not_json.gltf": ("{ this is not json\n", "not valid JSON", ""),
+        "gltf_truncated.glb": (b"glTF" + (2).to_bytes(4, "little") + (400).to_bytes(4, "little")
+                               + b"\0" * 20, "the header says 400 bytes, the file has 32", ""),
+        "gltf_cycle.gltf": (gltf(set_(["nodes", 1, "children"], [0])),
+                            "has a cycle",
+                            "$.nodes[0]"),
+        "bvh_wrong_value_count.bvh": (BVH.replace("0 0 0 0 0 0 20 0 0", "0 0 0 0 0 0 20 0"),
+                                      "8 values; the hierarchy has 9 channels", "line 20"),
+        "bvh_unknown_channel.bvh": (BVH.replace("3 Zrotation Xrotation Yrotation",
+                                                "3 Zrotation Xrotation Wrotation"),
+                                    "unknown channel 'Wrotation'", "line 9"),
+        "bvh_frames_mismatch.bvh": (BVH.replace("Frames: 2", "Frames: 3"),
+                                    "Frames: says 3; the file has 2 motion lines", "line 17"),
+        "bvh_zero_frame_time.bvh": (BVH.replace("0.0333333", "0"), "Frame Time: 0 must be > 0",
+                                    "line 18"),
+        "bvh_not_a_number.bvh": (BVH.replace("0 0 0 0 0 0 20", "0 0 0 0 0 0 twenty"),
+                                 "'twenty' is not a number", "line 20"),
+        "bvh_nan_value.bvh": (BVH.replace("0 0 0 0 0 0 20", "0 0 0 0 0 0 nan"),
+                              "not a finite number", "line 20"),
+        "bvh_no_hierarchy.bvh": (BVH.replace("HIERARCHY\n", ""), "starts with HIERARCHY",
+                                 "line 1"),
+        "bvh_no_motion.bvh": (BVH.split("MOTION")[0], "no MOTION section", ""),
+        "bvh_unbalanced_braces.bvh": (BVH.replace("    }\n  }\n}", "    }\n  }"),
+                                      "MOTION before every joint's '}'", "line 15"),
+        "bvh_offset_two_numbers.bvh": (BVH.replace("OFFSET 0 1 0\n    CHANNELS",
+                                                   "OFFSET 0 1\n    CHANNELS"),
+                                       "OFFSET needs 3 numbers", "line 8"),
+        "bvh_duplicate_channel.bvh": (BVH.replace("3 Zrotation Xrotation Yrotation",
+                                                  "3 Zrotation Xrotation Zrotation"),
+                                      "channel Zrotation is listed twice", "line 9"),
+        "bvh_not_utf8.bvh": (BVH.encode().replace(b"spine", b"sp\xffine"), "not UTF-8", ""),
+        "character_usd_no_skeleton.usda": (USDA, "no UsdSkel Skeleton and no joint layout", ""),
+    }
+
+
 def kind_of(name: str) -> str:
-    """``recipe``, ``shot``, ``rig`` or ``usd``: which loader a corpus file is for."""
+    """``recipe``, ``shot``, ``rig``, ``usd``, ``gltf``, ``bvh`` or ``character``: which loader
+    a corpus file is for."""
     return name.split("_", 1)[0]
 
 
