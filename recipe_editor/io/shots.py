@@ -67,6 +67,34 @@ def load_shot(path: str | os.PathLike[str], *, clip: str | None = None) -> Shot:
     raise LoadError(_unknown(path, READABLE_SUFFIXES))
 
 
+def load_shot_and_rig(path: str | os.PathLike[str], *, clip: str | None = None
+                      ) -> tuple[Shot, Rig | None]:
+    """The shot in ``path`` (a clip of a character file, see :func:`load_shot`) and the rig it
+    poses: the character's own for a character file; for a shot file, the rig file its
+    metadata names beside it (``rig``, as ``import`` writes), else the bundled rig of its
+    character, else None. A rig file that fails to load raises :class:`LoadError`."""
+    if is_character_file(path):
+        from recipe_editor.io.character import clip_shot, read_character
+
+        character = read_character(path)
+        return clip_shot(character, clip), character.rig
+    shot = load_shot(path, clip=clip)
+    return shot, rig_for_shot(shot, path)
+
+
+def rig_for_shot(shot: Shot, path: str | os.PathLike[str] | None = None) -> Rig | None:
+    """The rig file ``shot.metadata["rig"]`` names (beside ``path``), else the bundled rig
+    of ``shot.character``, else None."""
+    from recipe_editor.io.rig_json import find_rig, load_rig
+
+    name = shot.metadata.get("rig") if isinstance(shot.metadata, dict) else None
+    if isinstance(name, str) and name and path is not None:
+        candidate = Path(path).parent / name
+        if Path(name).name == name and candidate.is_file():
+            return load_rig(candidate)
+    return find_rig(shot.character) if shot.character else None
+
+
 def save_shot(shot: Shot, path: str | os.PathLike[str], *, usd_layout: str | None = None,
               rig: Rig | None = None) -> None:
     """Write ``shot`` as JSON or OpenUSD by extension, atomically; unknown ones: LoadError.

@@ -151,7 +151,8 @@ def _read(file: str) -> Character:
                             quaternions_to_euler(q[None])[0], channels=channels, rest_scale=s))
     stem = clean_joint_name(Path(file).stem) or "character"
     rig = Rig(name=stem, joints=tuple(joints), character=stem,
-              description=f"read from {Path(file).name}", metadata={"source": Path(file).name})
+              description=f"read from {Path(file).name}",
+              metadata={"source": Path(file).name, "up": _up_axis(stage)})
     skin = _skin(stage, cache, root, skel, query, order, file) if root else None
     radius = 0.015 * character_size(Rig(rig.name, rig.joints, skin=skin))
     rig = Rig(name=rig.name, character=rig.character, description=rig.description,
@@ -160,6 +161,12 @@ def _read(file: str) -> Character:
                                  j.channels, j.rest_scale) for j in joints))
     return Character(path=file, format="usdskel", rig=rig,
                      rest_quaternions=np.array([r[1] for r in rest]), clips=tuple(clips))
+
+
+def _up_axis(stage: Any) -> str:
+    from pxr import UsdGeom
+
+    return "z" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else "y"
 
 
 def _joint_names(order: list[str]) -> list[str]:

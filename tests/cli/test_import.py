@@ -114,3 +114,18 @@ def test_bad_character_files_are_refused_in_one_line_and_nothing_is_written(
 def test_import_needs_an_output(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["import", str(FOX)]) == 2
     assert main(["import", str(FOX), "-o", "x.txt"]) == 2
+
+
+def test_an_imported_shot_finds_its_rig_and_a_character_file_brings_its_own(
+        tmp_path: Path) -> None:
+    from recipe_editor.io.shots import load_shot_and_rig
+
+    out = tmp_path / "walk.json"
+    assert main(["import", str(FOX), "--clip", "Walk", "-o", str(out)]) == 0
+    shot, rig = load_shot_and_rig(out)
+    assert rig is not None and rig.skin is not None and rig.name == "quaternius_fox"
+    assert shot.name == "Walk"
+    shot, rig = load_shot_and_rig(FOX, clip="Gallop")
+    assert shot.name == "Gallop" and rig is not None and rig.skin is not None
+    shot, rig = load_shot_and_rig(DATA / "good" / "shot_fish_swim_turns.json")
+    assert rig is not None and rig.name == "fish"
