@@ -15,7 +15,7 @@ from recipe_editor.cli._common import fail_with_problems, progress
 from recipe_editor.core.recipe import RecipeError, applied_shot
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.recipe_json import load_recipe
-from recipe_editor.io.shots import SHOT_SUFFIXES, load_shot, save_shot
+from recipe_editor.io.shots import SHOT_SUFFIXES, load_shot_and_rig, save_shot
 
 
 def _outputs(shots: list[str], out: str) -> list[Path] | str:
@@ -47,8 +47,8 @@ def run(args: argparse.Namespace) -> int:
     problems: list[Problem] = []
     for shot_path, out_path in progress(list(zip(args.shots, outputs, strict=True)), "apply"):
         try:
-            shot = load_shot(shot_path, clip=args.clip)
-            save_shot(applied_shot(recipe, shot), out_path, usd_layout=args.usd_layout)
+            shot, rig = load_shot_and_rig(shot_path, clip=args.clip)
+            save_shot(applied_shot(recipe, shot), out_path, usd_layout=args.usd_layout, rig=rig)
         except LoadError as exc:
             problems.extend(exc.problems)
         except RecipeError as exc:

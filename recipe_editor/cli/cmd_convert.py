@@ -8,7 +8,7 @@ from pathlib import Path
 
 from recipe_editor.cli._common import fail_with_problems
 from recipe_editor.io.errors import Problem
-from recipe_editor.io.shots import READABLE_SUFFIXES, SHOT_SUFFIXES, load_shot, save_shot
+from recipe_editor.io.shots import READABLE_SUFFIXES, SHOT_SUFFIXES, load_shot_and_rig, save_shot
 
 
 def run(args: argparse.Namespace) -> int:
@@ -19,9 +19,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"recipe-editor convert: error: {role} {path!r} must end in one of "
                   f"{', '.join(suffixes)}", file=sys.stderr)
             return 2
-    shot = load_shot(args.input, clip=args.clip)
+    shot, rig = load_shot_and_rig(args.input, clip=args.clip)
     try:
-        save_shot(shot, args.output, usd_layout=args.usd_layout)
+        save_shot(shot, args.output, usd_layout=args.usd_layout, rig=rig)
     except OSError as exc:
         return fail_with_problems([Problem(args.output, "", f"cannot write: "
                                            f"{exc.strerror or exc}")])

@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         save_rig(rig, rig_path)
-        save_shot(shot, out)
+        save_shot(shot, out, rig=rig)
     except OSError as exc:
         return fail_with_problems([Problem(str(out), "", f"cannot write: {exc.strerror or exc}")])
     frames = int(shot.end - shot.start) + 1

@@ -5,8 +5,8 @@ Loading checks, like the recipe and shot loaders: size and strict JSON, ``format
 problem, each with its JSON path), and the rules a schema cannot say (a parent is an
 earlier joint, joint names are unique, body sections follow a parent-child chain, sections
 and fins name existing joints, a rest scale holds no 0).  A rig read from a character
-file names it (``skin.source``) and its skin is read from there.  Every problem found is raised together as one
-:class:`~recipe_editor.io.errors.LoadError`.
+file names it (``skin.source``) and its skin is read from there.  Every problem found is
+raised together as one :class:`~recipe_editor.io.errors.LoadError`.
 """
 
 from __future__ import annotations
