@@ -17,6 +17,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from recipe_editor.cli._common import fail_with_problems
+from recipe_editor.core.rig import Rig
+from recipe_editor.core.shot import Shot
 from recipe_editor.io.character import (
     Character,
     Reduction,
@@ -37,14 +39,30 @@ def listing(character: Character) -> list[str]:
         fps, t = sample_times(clip)
         lines.append(f"clip {clip.name}: {t.size} frames at {fps:g} fps "
                      f"({clip.duration:.3f} s)")
-    for joint in character.rig.joints:
-        channels = " ".join(joint.channels) or "-"
-        lines.append(f"joint {joint.name}: parent {joint.parent or '-'}; channels {channels}")
+    lines += _joint_lines(character.rig)
     skin = character.rig.skin
     if skin is not None:
         lines.append(f"skin: {skin.vertex_count} vertices, {len(skin.faces)} triangles, "
                      f"{skin.bind_joints.size} joints")
     return lines
+
+
+def _joint_lines(rig: Rig) -> list[str]:
+    return [f"joint {j.name}: parent {j.parent or '-'}; channels {' '.join(j.channels) or '-'}"
+            for j in rig.joints]
+
+
+def _joint_layout(path: str) -> tuple[Shot, Rig] | None:
+    """The shot and rig of an OpenUSD stage in the joint layout (and no Skeleton), else None."""
+    from recipe_editor.io.shots import USD_SUFFIXES, is_character_file
+
+    if Path(path).suffix.lower() not in USD_SUFFIXES or is_character_file(path):
+        return None
+    from recipe_editor.io.usd import read_usd
+    from recipe_editor.io.usdskel import joint_layout_rig
+
+    rig = joint_layout_rig(path)
+    return None if rig is None else (read_usd(path), rig)
 
 
 def _relative(target: Path, folder: Path) -> str:
@@ -60,19 +78,35 @@ def run(args: argparse.Namespace) -> int:
         print(f"recipe-editor import: error: SHOT {args.output!r} must end in one of "
               f"{', '.join(SHOT_SUFFIXES)}", file=sys.stderr)
         return 2
-    character = read_character(args.file)
-    for w in character.warnings:
-        print(f"{args.file}: warning: {w}", file=sys.stderr)
-    if args.list:
-        print("\n".join(listing(character)))
-        return 0
     reductions: list[Reduction] = []
-    shot = clip_shot(character, args.clip, fps=args.fps, keys=args.keys,
-                     tolerance=args.tolerance, reductions=reductions)
+    layout = _joint_layout(args.file)
+    if layout is not None:
+        # A stage in the joint layout is already a shot (its splines kept as they are).
+        shot, rig = layout
+        if args.list:
+            print(f"clip {shot.name}: {int(shot.end - shot.start) + 1} frames at "
+                  f"{shot.fps:g} fps")
+            print("\n".join(_joint_lines(rig)))
+            return 0
+        if args.fps is not None or args.keys != "all" or args.clip is not None:
+            print(f"{args.file}: warning: a joint-layout stage is imported as it is "
+                  "(--clip, --fps and --keys apply to glTF, BVH and UsdSkel clips)",
+                  file=sys.stderr)
+        shot = replace(shot, metadata={**shot.metadata, "source": {
+            "file": Path(args.file).name, "format": "usd-joints", "clip": shot.name}})
+    else:
+        character = read_character(args.file)
+        for w in character.warnings:
+            print(f"{args.file}: warning: {w}", file=sys.stderr)
+        if args.list:
+            print("\n".join(listing(character)))
+            return 0
+        shot = clip_shot(character, args.clip, fps=args.fps, keys=args.keys,
+                         tolerance=args.tolerance, reductions=reductions)
+        rig = character.rig
     out = Path(args.output)
     folder = out.parent
-    rig_path = folder / f"{character.rig.name}{RIG_SUFFIX}"
-    rig = character.rig
+    rig_path = folder / f"{rig.name}{RIG_SUFFIX}"
     if rig.skin is not None:
         rig = replace(rig, skin=replace(rig.skin, source=_relative(Path(args.file), folder)))
     source = dict(shot.metadata["source"], file=_relative(Path(args.file), folder))

@@ -276,7 +276,7 @@ def _character(file: str, p: Path, joints: list[_Joint], frame_time: float,
     stem = clean_joint_name(p.stem) or "character"
     rig = Rig(name=stem, joints=tuple(rig_joints), character=stem,
               description=f"read from {p.name}",
-              metadata={"source": p.name, "up": "y", "forward": "z"})
+              metadata={"source": p.name, "up_axis": "Y", "forward": "z"})
     radius = 0.015 * character_size(rig)
     rig = Rig(name=rig.name, character=rig.character, description=rig.description,
               metadata=rig.metadata,

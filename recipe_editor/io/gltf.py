@@ -498,7 +498,7 @@ class _Reader:
         rig_name = clean_joint_name(stem) or "character"
         rig = Rig(name=rig_name, joints=tuple(joints), character=rig_name,
                   description=f"read from {self.path.name}",
-                  metadata={"source": self.path.name, "up": "y", "forward": "z"})
+                  metadata={"source": self.path.name, "up_axis": "Y", "forward": "z"})
         skin = self._skin(skins, row, order, parents)
         if skin is not None:
             rig = Rig(name=rig.name, joints=rig.joints, character=rig.character,

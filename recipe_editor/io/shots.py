@@ -79,7 +79,12 @@ def load_shot_and_rig(path: str | os.PathLike[str], *, clip: str | None = None
         character = read_character(path)
         return clip_shot(character, clip), character.rig
     shot = load_shot(path, clip=clip)
-    return shot, rig_for_shot(shot, path)
+    rig = rig_for_shot(shot, path)
+    if rig is None and _suffix(path) in USD_SUFFIXES:
+        from recipe_editor.io.usdskel import joint_layout_rig
+
+        rig = joint_layout_rig(path)
+    return shot, rig
 
 
 def rig_for_shot(shot: Shot, path: str | os.PathLike[str] | None = None) -> Rig | None:

@@ -80,6 +80,65 @@ def has_skeleton(path: str | os.PathLike[str]) -> bool:
         return False
 
 
+def joint_layout_rig(path: str | os.PathLike[str]) -> Rig | None:
+    """The rig of a stage in the joint layout (``docs/spec/interchange.md`` section 3): every
+    joint prim under the default prim, nested as written, its rest offset and rotation from
+    ``xformOp:translate:rest`` / ``xformOp:orient:rest``, its channels from its channel ops;
+    None when the stage has no joint prim."""
+    from pxr import Usd, UsdGeom
+
+    from recipe_editor.io.usd import prim_name_to_joint
+    from recipe_editor.io.usd_layout import OP_CHANNELS, REST_ORIENT, REST_TRANSLATE, is_joint_prim
+
+    file = str(path)
+    stage = _stage(path)
+    root = stage.GetDefaultPrim()
+    if not root:
+        return None
+    joints: list[Joint] = []
+    names: dict[Any, str] = {}
+    for prim in Usd.PrimRange(root):
+        if prim == root or not is_joint_prim(prim):
+            continue
+        name = prim_name_to_joint(prim.GetName())
+        parent = prim.GetParent()
+        while parent and parent != root and parent.GetPath() not in names:
+            parent = parent.GetParent()
+        ops = {op.GetOpName(): op for op in UsdGeom.Xformable(prim).GetOrderedXformOps()}
+        offset = np.array(ops[REST_TRANSLATE].Get(), dtype=float)
+        orient = ops.get(REST_ORIENT)
+        q = orient.Get() if orient is not None else None
+        quat = np.array([*q.GetImaginary(), q.GetReal()], dtype=float) if q is not None \
+            else np.array([0.0, 0.0, 0.0, 1.0])
+        if not (np.all(np.isfinite(offset)) and np.all(np.isfinite(quat))) or np.any(
+                np.abs(offset) > 1e12) or abs(np.linalg.norm(quat) - 1) > 1e-3:
+            raise LoadError(Problem(file, str(prim.GetPath()), "the rest offset or rotation is "
+                                    "not finite (or the rotation not a unit quaternion)"))
+        present = {OP_CHANNELS[o] for o in ops if o in OP_CHANNELS}
+        channels = tuple(c for c in (*ROTATION_CHANNELS, *TRANSLATION_CHANNELS) if c in present)
+        rest = quaternions_to_euler((quat / np.linalg.norm(quat))[None])[0]
+        parent_name = names.get(parent.GetPath()) if parent != root else None
+        try:
+            joints.append(Joint(name, parent_name, offset, rest, channels=channels))
+        except ValueError as exc:
+            raise LoadError(Problem(file, str(prim.GetPath()), str(exc))) from None
+        names[prim.GetPath()] = name
+    if not joints:
+        return None
+    stem = clean_joint_name(Path(file).stem) or "character"
+    try:
+        rig = Rig(name=stem, joints=tuple(joints), character=stem,
+                  description=f"read from {Path(file).name}",
+                  metadata={"source": Path(file).name, "up_axis": _up_axis(stage)})
+    except ValueError as exc:
+        raise LoadError(Problem(file, "", str(exc))) from None
+    radius = 0.015 * character_size(rig)
+    return Rig(name=rig.name, character=rig.character, description=rig.description,
+               metadata=rig.metadata,
+               joints=tuple(Joint(j.name, j.parent, j.offset, j.rest_rotation, radius,
+                                  j.channels) for j in rig.joints))
+
+
 def _matrix(m: Any) -> np.ndarray:
     """A Gf matrix (row vectors, translation in the last row) as ours (column vectors)."""
     return np.array(m, dtype=float).T
@@ -152,7 +211,7 @@ def _read(file: str) -> Character:
     stem = clean_joint_name(Path(file).stem) or "character"
     rig = Rig(name=stem, joints=tuple(joints), character=stem,
               description=f"read from {Path(file).name}",
-              metadata={"source": Path(file).name, "up": _up_axis(stage)})
+              metadata={"source": Path(file).name, "up_axis": _up_axis(stage)})
     skin = _skin(stage, cache, root, skel, query, order, file) if root else None
     radius = 0.015 * character_size(Rig(rig.name, rig.joints, skin=skin))
     rig = Rig(name=rig.name, character=rig.character, description=rig.description,
@@ -166,7 +225,7 @@ def _read(file: str) -> Character:
 def _up_axis(stage: Any) -> str:
     from pxr import UsdGeom
 
-    return "z" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else "y"
+    return "Z" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else "Y"
 
 
 def _joint_names(order: list[str]) -> list[str]:

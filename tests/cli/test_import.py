@@ -129,3 +129,21 @@ def test_an_imported_shot_finds_its_rig_and_a_character_file_brings_its_own(
     assert shot.name == "Gallop" and rig is not None and rig.skin is not None
     shot, rig = load_shot_and_rig(DATA / "good" / "shot_fish_swim_turns.json")
     assert rig is not None and rig.name == "fish"
+
+
+def test_import_reads_the_joint_layout_back(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    layout = tmp_path / "walk.usda"
+    assert main(["convert", str(FOX), str(layout), "--clip", "Walk"]) == 0
+    assert main(["import", str(layout), "--list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("clip Walk: 33 frames at 30 fps")
+    assert "joint Tail3: parent Tail2; channels rx ry rz" in lines
+    out = tmp_path / "again" / "walk.json"
+    assert main(["import", str(layout), "-o", str(out)]) == 0
+    shot = load_shot(out)
+    walk = clip_shot(read_gltf(FOX), "Walk")
+    np.testing.assert_allclose(shot.avars["Tail5.rx"].eval(np.arange(33.0)),
+                               walk.avars["Tail5.rx"].eval(np.arange(33.0)), atol=1e-9)
+    assert load_rig(out.parent / shot.metadata["rig"]).joint_names == \
+        read_gltf(FOX).rig.joint_names

@@ -84,3 +84,26 @@ def test_a_stage_without_a_skeleton_is_no_character(tmp_path: Path) -> None:
     assert not has_skeleton(path)
     with pytest.raises(LoadError, match="no UsdSkel Skeleton and no joint layout"):
         read_usdskel(path)
+
+
+def test_a_joint_layout_stage_gives_back_its_rig(tmp_path: Path) -> None:
+    from recipe_editor.io.gltf import read_gltf
+    from recipe_editor.io.shots import load_shot_and_rig, save_shot
+    from recipe_editor.io.usdskel import joint_layout_rig
+
+    fox = read_gltf(Path(__file__).resolve().parents[1] / "data" / "characters" /
+                    "khronos_fox.glb")
+    shot = clip_shot(fox, "Walk")
+    path = tmp_path / "walk.usda"
+    save_shot(shot, path, rig=fox.rig)
+    rig = joint_layout_rig(path)
+    assert rig is not None and rig.joint_names == fox.rig.joint_names
+    for a, b in zip(rig.joints, fox.rig.joints, strict=True):
+        assert a.parent == b.parent and a.channels == b.channels
+        np.testing.assert_allclose(a.offset, b.offset, atol=1e-9)
+    values = {n: a.eval(5.0) for n, a in shot.avars.items()}
+    np.testing.assert_allclose(forward_kinematics(rig, values), forward_kinematics(fox.rig, values),
+                               atol=1e-6 * 100)
+    again, found = load_shot_and_rig(path)
+    assert found is not None and found.joint_names == fox.rig.joint_names
+    assert set(again.avars) == set(shot.avars)
