@@ -31,8 +31,8 @@ from recipe_editor.io.character import (
     Character,
     Clip,
     Track,
-    character_size,
     clean_joint_name,
+    sized_joints,
     unique_names,
 )
 from recipe_editor.io.errors import LoadError, Problem
@@ -277,11 +277,7 @@ def _character(file: str, p: Path, joints: list[_Joint], frame_time: float,
     rig = Rig(name=stem, joints=tuple(rig_joints), character=stem,
               description=f"read from {p.name}",
               metadata={"source": p.name, "up_axis": "Y", "forward": "z"})
-    radius = 0.015 * character_size(rig)
-    rig = Rig(name=rig.name, character=rig.character, description=rig.description,
-              metadata=rig.metadata,
-              joints=tuple(Joint(j.name, j.parent, j.offset, j.rest_rotation, radius, j.channels)
-                           for j in rig.joints))
+    rig = sized_joints(rig)
     rest = np.tile([0.0, 0.0, 0.0, 1.0], (len(joints), 1))
     clip = Clip(stem, rotations, translations)
     return Character(path=file, format="bvh", rig=rig, rest_quaternions=rest, clips=(clip,))

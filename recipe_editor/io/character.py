@@ -327,6 +327,18 @@ def character_size(rig: Rig) -> float:
     return max(float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))), 1e-9)
 
 
+#: Joints of a character read from a file are drawn this fraction of its size across.
+JOINT_RADIUS_FRACTION = 0.015
+
+
+def sized_joints(rig: Rig) -> Rig:
+    """``rig`` with every joint's display radius a fixed fraction of the character's size."""
+    from dataclasses import replace
+
+    radius = JOINT_RADIUS_FRACTION * character_size(rig)
+    return replace(rig, joints=tuple(replace(j, radius=radius) for j in rig.joints))
+
+
 @dataclass(frozen=True)
 class Reduction:
     """What ``keys="reduce"`` did to one avar: ``keys`` samples became ``knots`` knots,

@@ -43,6 +43,7 @@ import struct
 import urllib.parse
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -55,9 +56,9 @@ from recipe_editor.io.character import (
     Character,
     Clip,
     Track,
-    character_size,
     clean_joint_name,
     quaternions_to_euler,
+    sized_joints,
 )
 from recipe_editor.io.errors import LoadError, Problem
 
@@ -501,13 +502,8 @@ class _Reader:
                   metadata={"source": self.path.name, "up_axis": "Y", "forward": "z"})
         skin = self._skin(skins, row, order, parents)
         if skin is not None:
-            rig = Rig(name=rig.name, joints=rig.joints, character=rig.character,
-                      description=rig.description, metadata=rig.metadata, skin=skin)
-        radius = 0.015 * character_size(rig)
-        rig = Rig(name=rig.name, character=rig.character, description=rig.description,
-                  metadata=rig.metadata, skin=rig.skin,
-                  joints=tuple(Joint(j.name, j.parent, j.offset, j.rest_rotation, radius,
-                                     j.channels, j.rest_scale) for j in rig.joints))
+            rig = replace(rig, skin=skin)
+        rig = sized_joints(rig)
         rest_q = np.array([rest[n][1] for n in order])
         return Character(path=self.file, format="gltf", rig=rig, rest_quaternions=rest_q,
                          clips=tuple(clips), warnings=tuple(self.warnings),

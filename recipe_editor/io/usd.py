@@ -321,20 +321,7 @@ def _refuse_crashing_crate(p: Path) -> None:
 def _read_usd(path: str | os.PathLike[str]) -> Shot:
     file = str(path)
     p = Path(path)
-    if not p.exists():
-        raise LoadError(Problem(file, "", "no such file"))
-    if p.is_dir():
-        raise LoadError(Problem(file, "", "is a directory, not a file"))
-    from recipe_editor.io.jsonload import MAX_SHOT_BYTES
-
-    size = p.stat().st_size
-    if size > MAX_SHOT_BYTES:
-        # The same limit as a JSON shot, checked before OpenUSD reads a byte.
-        mb = 1024 * 1024
-        raise LoadError(Problem(file, "", f"file is {size / mb:.3g} MB, over the "
-                                f"{MAX_SHOT_BYTES / mb:.3g} MB limit for a shot"))
-    _refuse_crashing_crate(p)
-    stage = _open(file)
+    stage = open_checked_stage(path)
     root = stage.GetDefaultPrim()
     if not root or not root.IsValid():
         raise LoadError(Problem(file, "", "the stage has no default prim (the shot's avars "
@@ -376,6 +363,27 @@ def _read_usd(path: str | os.PathLike[str]) -> Shot:
                 character=info.get("character", prim_name_to_joint(root.GetName())),
                 avars=avars, loop=bool(info.get("loop", False)),
                 metadata=info.get("metadata", {}), name=info.get("name", p.stem))
+
+
+def open_checked_stage(path: str | os.PathLike[str]) -> Any:
+    """The stage in ``path``: refused (``LoadError``) when missing, a folder, over the shot size
+    limit (before OpenUSD reads a byte) or a crate file that crashes OpenUSD."""
+    file = str(path)
+    p = Path(path)
+    if not p.exists():
+        raise LoadError(Problem(file, "", "no such file"))
+    if p.is_dir():
+        raise LoadError(Problem(file, "", "is a directory, not a file"))
+    from recipe_editor.io.jsonload import MAX_SHOT_BYTES
+
+    size = p.stat().st_size
+    if size > MAX_SHOT_BYTES:
+        # The same limit as a JSON shot, checked before OpenUSD reads a byte.
+        mb = 1024 * 1024
+        raise LoadError(Problem(file, "", f"file is {size / mb:.3g} MB, over the "
+                                f"{MAX_SHOT_BYTES / mb:.3g} MB limit for a shot"))
+    _refuse_crashing_crate(p)
+    return _open(file)
 
 
 def _open(file: str) -> Any:

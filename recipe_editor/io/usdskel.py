@@ -20,6 +20,7 @@ first), and the limits and damaged files ``io/usd.py`` refuses for any stage.
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -32,9 +33,9 @@ from recipe_editor.io.character import (
     Character,
     Clip,
     Track,
-    character_size,
     clean_joint_name,
     quaternions_to_euler,
+    sized_joints,
 )
 from recipe_editor.io.errors import LoadError, Problem
 
@@ -43,20 +44,9 @@ _GREY = (0.6, 0.6, 0.6)
 
 def _stage(path: str | os.PathLike[str]) -> Any:
     """The stage in ``path``, after the size and damaged-crate checks every USD read makes."""
-    from recipe_editor.io.jsonload import MAX_SHOT_BYTES
-    from recipe_editor.io.usd import _open, _refuse_crashing_crate
+    from recipe_editor.io.usd import open_checked_stage
 
-    p = Path(path)
-    file = str(p)
-    if not p.is_file():
-        raise LoadError(Problem(file, "", "no such file" if not p.exists() else "is not a file"))
-    size = p.stat().st_size
-    if size > MAX_SHOT_BYTES:
-        mb = 1024 * 1024
-        raise LoadError(Problem(file, "", f"file is {size / mb:.3g} MB, over the "
-                                f"{MAX_SHOT_BYTES / mb:.3g} MB limit for a shot"))
-    _refuse_crashing_crate(p)
-    return _open(file)
+    return open_checked_stage(path)
 
 
 def _skeletons(stage: Any) -> list[Any]:
@@ -132,11 +122,7 @@ def joint_layout_rig(path: str | os.PathLike[str]) -> Rig | None:
                   metadata={"source": Path(file).name, "up_axis": _up_axis(stage)})
     except ValueError as exc:
         raise LoadError(Problem(file, "", str(exc))) from None
-    radius = 0.015 * character_size(rig)
-    return Rig(name=rig.name, character=rig.character, description=rig.description,
-               metadata=rig.metadata,
-               joints=tuple(Joint(j.name, j.parent, j.offset, j.rest_rotation, radius,
-                                  j.channels) for j in rig.joints))
+    return sized_joints(rig)
 
 
 def _matrix(m: Any) -> np.ndarray:
@@ -213,11 +199,7 @@ def _read(file: str) -> Character:
               description=f"read from {Path(file).name}",
               metadata={"source": Path(file).name, "up_axis": _up_axis(stage)})
     skin = _skin(stage, cache, root, skel, query, order, file) if root else None
-    radius = 0.015 * character_size(Rig(rig.name, rig.joints, skin=skin))
-    rig = Rig(name=rig.name, character=rig.character, description=rig.description,
-              metadata=rig.metadata, skin=skin,
-              joints=tuple(Joint(j.name, j.parent, j.offset, j.rest_rotation, radius,
-                                 j.channels, j.rest_scale) for j in joints))
+    rig = sized_joints(replace(rig, skin=skin))
     return Character(path=file, format="usdskel", rig=rig,
                      rest_quaternions=np.array([r[1] for r in rest]), clips=tuple(clips))
 
