@@ -284,6 +284,8 @@ def read_usd(path: str | os.PathLike[str]) -> Shot:
 #: Set in the probe's own environment so that the probe reads the file directly.
 _PROBE_ENV = "_RECIPE_EDITOR_USD_PROBE"
 _CRATE_MAGIC = b"PXR-USDC"
+#: Crate files (path, mtime, size) whose probe came back without a crash, in this process.
+_PROBED: set[tuple[str, int, int]] = set()
 
 
 def _refuse_crashing_crate(p: Path) -> None:
@@ -293,6 +295,11 @@ def _refuse_crashing_crate(p: Path) -> None:
     Text layers are parsed by OpenUSD's own checked parser and are read directly.
     """
     if os.environ.get(_PROBE_ENV):
+        return
+    stat = p.stat()
+    key = (str(p.resolve()), stat.st_mtime_ns, stat.st_size)
+    if key in _PROBED:
+        # The same bytes read cleanly a moment ago (a character check, then the shot read).
         return
     with p.open("rb") as fh:
         if fh.read(len(_CRATE_MAGIC)) != _CRATE_MAGIC:
@@ -316,6 +323,7 @@ def _refuse_crashing_crate(p: Path) -> None:
         raise LoadError(Problem(str(p), "", "damaged OpenUSD data: OpenUSD crashed reading "
                                 "this file (exit status "
                                 f"{result.returncode}); it was not opened"))
+    _PROBED.add(key)
 
 
 def _read_usd(path: str | os.PathLike[str]) -> Shot:
