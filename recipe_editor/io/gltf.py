@@ -127,6 +127,8 @@ class _Reader:
         self.warnings: list[str] = []
         self._buffers: dict[int, bytes] = {}
         self._accessors: dict[tuple[int, bool], np.ndarray] = {}
+        # Decoded Draco attributes and indices, by the accessor they stand in for.
+        self._draco_raw: dict[int, np.ndarray] = {}
         self.glb_bin: bytes | None = None
         self.doc = self._parse()
 
@@ -374,7 +376,14 @@ class _Reader:
         col_bytes = rows * size if cols == 1 else -(-rows * size // 4) * 4
         element = col_bytes * cols
         view = _get(acc, "bufferView")
-        if view is None:
+        if view is None and i in self._draco_raw:
+            raw = self._draco_raw[i]
+            if raw.shape != (count, rows * cols):
+                raise self.fail(aw, f"the Draco data holds {raw.shape[0]} x {raw.shape[1]} "
+                                f"values; the accessor says {count} x {rows * cols}")
+            raw = raw.astype(dtype) if np.dtype(dtype).kind == "f" or raw.dtype.kind != "f" \
+                else raw
+        elif view is None:
             raw = np.zeros((count, rows * cols), dtype=dtype)
         else:
             data, vo, vl, stride = self.view(view, f"{aw}.bufferView")
@@ -692,9 +701,8 @@ class _Reader:
                    rigid: bool) -> dict[str, np.ndarray] | None:
         w = f"$.meshes[{mesh}].primitives[{p}]"
         ext = _get(prim, "extensions") or {}
-        if isinstance(ext, dict) and "KHR_draco_mesh_compression" in ext:
-            self.warnings.append(f"mesh {mesh} primitive {p} is Draco-compressed; it is not "
-                                 "drawn")
+        if isinstance(ext, dict) and "KHR_draco_mesh_compression" in ext and \
+                not self._decode_draco(ext["KHR_draco_mesh_compression"], prim, mesh, p, w):
             return None
         mode = _get(prim, "mode")
         mode = 4 if mode is None else mode
@@ -742,6 +750,42 @@ class _Reader:
                     "weights": weights, "colors": self._colors(prim, attrs, v, w)}
         return {"points": points, "faces": faces, "influences": influences + base,
                 "weights": weights, "colors": self._colors(prim, attrs, v, w)}
+
+    def _decode_draco(self, ext: Any, prim: Any, mesh: int, p: int, w: str) -> bool:
+        """Decode a ``KHR_draco_mesh_compression`` primitive (DracoPy, Google's Draco decoder)
+        into stand-ins for its accessors; False (with a warning) when it cannot be."""
+        try:
+            import DracoPy
+        except ImportError:
+            self.warnings.append(f"mesh {mesh} primitive {p} is Draco-compressed and DracoPy "
+                                 "is not installed; it is not drawn")
+            return False
+        ew = f"{w}.extensions.KHR_draco_mesh_compression"
+        data, vo, vl, _ = self.view(_get(ext, "bufferView"), f"{ew}.bufferView")
+        try:
+            decoded = DracoPy.decode(bytes(data[vo:vo + vl]))
+        except Exception as exc:  # the decoder raises its own kinds for damaged data
+            raise self.fail(ew, f"the Draco data does not decode ({type(exc).__name__})") \
+                from None
+        ids = _get(ext, "attributes")
+        attrs = _get(prim, "attributes")
+        if not isinstance(ids, dict) or not isinstance(attrs, dict):
+            raise self.fail(ew, "needs its attributes")
+        for name, uid in ids.items():
+            acc = attrs.get(name)
+            if acc is None or not _is_int(uid):
+                continue
+            acc = self.index(acc, self.doc.accessors, f"{w}.attributes.{name}", "accessor")
+            found = decoded.get_attribute_by_unique_id(uid)
+            if not isinstance(found, dict) or found.get("data") is None:
+                raise self.fail(f"{ew}.attributes.{name}", f"attribute {uid} is not in the "
+                                "Draco data")
+            self._draco_raw[acc] = np.asarray(found["data"]).reshape(len(found["data"]), -1)
+        indices = _get(prim, "indices")
+        if indices is not None:
+            acc = self.index(indices, self.doc.accessors, f"{w}.indices", "accessor")
+            self._draco_raw[acc] = np.asarray(decoded.faces, dtype=np.int64).reshape(-1, 1)
+        return True
 
     def _faces(self, indices: Any, mode: int, v: int, w: str) -> np.ndarray:
         if indices is None:

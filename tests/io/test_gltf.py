@@ -106,10 +106,15 @@ def test_khronos_fox_takes_its_colour_from_its_texture(characters: dict) -> None
     assert np.any(np.all(np.abs(palette - [0.86, 0.53, 0.16]) < 0.02, axis=1))
 
 
-def test_draco_meshes_are_skipped_with_a_warning(characters: dict) -> None:
+def test_the_huskys_draco_mesh_is_decoded(characters: dict) -> None:
     husky = characters["qhusky"]
-    assert husky.rig.skin is None
-    assert any("Draco" in w for w in husky.warnings)
+    skin = husky.rig.skin
+    assert husky.warnings == ()
+    assert skin is not None and skin.vertex_count == 3900 and skin.faces.shape == (1920, 3)
+    bind = forward_kinematics(husky.rig, {})[0]
+    bind[skin.bind_joints] = bind_world(skin)
+    assert np.max(np.abs(skin_points(skin, bind) - skin.points)) < 1e-6 * \
+        character_size(husky.rig)
 
 
 def naive_world(doc: dict, binary: bytes, anim: dict, key: int) -> dict[str, np.ndarray]:
