@@ -39,9 +39,9 @@ def is_character_file(path: str | os.PathLike[str]) -> bool:
     if _suffix(path) in CHARACTER_SUFFIXES:
         return True
     if _suffix(path) in USD_SUFFIXES:
-        from recipe_editor.io.usdskel import has_skeleton
+        from recipe_editor.io.usdskel import is_skel_character
 
-        return has_skeleton(path)
+        return is_skel_character(path)
     return False
 
 
@@ -81,9 +81,12 @@ def load_shot_and_rig(path: str | os.PathLike[str], *, clip: str | None = None
     shot = load_shot(path, clip=clip)
     rig = rig_for_shot(shot, path)
     if rig is None and _suffix(path) in USD_SUFFIXES:
-        from recipe_editor.io.usdskel import joint_layout_rig
+        from recipe_editor.io.usdskel import has_skeleton, joint_layout_rig, read_usdskel
 
         rig = joint_layout_rig(path)
+        if rig is None and has_skeleton(path):
+            # A UsdSkel stage of ours (--usd-layout skel): the shot's avars, the stage's rig.
+            rig = read_usdskel(path).rig
     return shot, rig
 
 

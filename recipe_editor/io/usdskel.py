@@ -59,15 +59,32 @@ def _skeletons(stage: Any) -> list[Any]:
 def has_skeleton(path: str | os.PathLike[str]) -> bool:
     """True when the USD file holds a UsdSkel ``Skeleton`` (False for one that cannot be read:
     the shot reader then says why)."""
+    return _skeleton_stage(path) is not None
+
+
+def is_skel_character(path: str | os.PathLike[str]) -> bool:
+    """True for a UsdSkel character to read a clip of: a ``Skeleton``, on a stage that is not
+    one of ours keeping its shot's avars beside it (``--usd-layout skel``: a shot already)."""
+    stage = _skeleton_stage(path)
+    if stage is None:
+        return False
+    from recipe_editor.io.usd_skel_layout import has_skel_avars
+
+    root = stage.GetDefaultPrim()
+    return not (root and has_skel_avars(root))
+
+
+def _skeleton_stage(path: str | os.PathLike[str]) -> Any:
     try:
         with Path(path).open("rb") as fh:
             head = fh.read(8)
             # A text layer without the word cannot define one: no need to compose it.
             if head.startswith(b"#usda") and b"Skeleton" not in fh.read():
-                return False
-        return bool(_skeletons(_stage(path)))
+                return None
+        stage = _stage(path)
+        return stage if _skeletons(stage) else None
     except (LoadError, OSError):
-        return False
+        return None
 
 
 def joint_layout_rig(path: str | os.PathLike[str]) -> Rig | None:

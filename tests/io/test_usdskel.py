@@ -107,3 +107,21 @@ def test_a_joint_layout_stage_gives_back_its_rig(tmp_path: Path) -> None:
     again, found = load_shot_and_rig(path)
     assert found is not None and found.joint_names == fox.rig.joint_names
     assert set(again.avars) == set(shot.avars)
+
+
+def test_a_skel_stage_of_ours_reads_back_as_its_shot(tmp_path: Path) -> None:
+    from recipe_editor.io.gltf import read_gltf
+    from recipe_editor.io.shots import load_shot_and_rig, save_shot
+    from recipe_editor.io.usdskel import is_skel_character
+
+    fox = read_gltf(Path(__file__).resolve().parents[1] / "data" / "characters" /
+                    "khronos_fox.glb")
+    shot = clip_shot(fox, "Walk")
+    path = tmp_path / "walk_skel.usda"
+    save_shot(shot, path, usd_layout="skel", rig=fox.rig)
+    assert has_skeleton(path) and not is_skel_character(path)
+    again, rig = load_shot_and_rig(path)
+    assert list(again.avars) == list(shot.avars)
+    assert rig is not None and rig.joint_names == fox.rig.joint_names
+    np.testing.assert_allclose(again.avars["b_Tail02_013.rz"].eval(np.arange(18.0)),
+                               shot.avars["b_Tail02_013.rz"].eval(np.arange(18.0)), atol=1e-9)
