@@ -27,7 +27,7 @@ from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
 from recipe_editor.core.ts import ExtrapMode, Extrapolation, Knot, Spline, auto_tangents
 from recipe_editor.model.document import Document
-from recipe_editor.model.events import DocumentEvent
+from recipe_editor.model.events import CurvesChanged
 
 FRAMES = 2000
 TARGETS = 100
@@ -72,11 +72,11 @@ def measure(doc: Document, avar: str, repeats: int) -> tuple[list[float], list[f
     lo, hi = spline.knots[i - 1].time, spline.knots[i + 1].time
     stamp: list[float] = []
 
-    def on_event(event: DocumentEvent) -> None:
-        if event.kind == "evaluated" and event.phase == "changing":
+    def on_event(event: CurvesChanged) -> None:
+        if event.phase == "changing":
             stamp.append(time.perf_counter())
 
-    doc.events.connect(on_event)
+    doc.events.curves.connect(on_event)
     drag = doc.begin_knot_drag(avar, i)
     # Warm up caches and code paths the same way the first mouse move would.
     drag.propose(k.time, k.value + 0.1)
@@ -99,7 +99,7 @@ def measure(doc: Document, avar: str, repeats: int) -> tuple[list[float], list[f
     doc.sample(doc.target_avars(), doc.shot.frames())
     materialise = (time.perf_counter() - t0) * 1e3
     drag.cancel()
-    doc.events.disconnect(on_event)
+    doc.events.curves.disconnect(on_event)
     return out, cpu, materialise
 
 

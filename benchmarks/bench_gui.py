@@ -11,6 +11,11 @@ real mouse-move events sent to the plot's viewport.  Prints:
   being run between moves so the view's coalesced renders can happen and its frames
   (drawn in the render process, ``recipe_editor/render/server.py``) can come back
   (target >= 15).
+- ``bare_repaint_ms_median`` / ``_p95``: the baseline, measured in the same window and run:
+  a plain ``pyqtgraph.PlotWidget`` of the curve plot's size, over it, holding the same
+  curves' samples in ``PlotCurveItem``s, given new samples (``setData``) and repainted.
+  Every figure is printed again as ``*_vs_bare_repaint``, a ratio to its median (for
+  the 3D view, its frame period), so figures compare across machines.
 
 Uses the real main window (``recipe_editor.qt.main_window.MainWindow``); ``--widgets``
 measures the four editor widgets side by side instead.  Without a display it re-runs
@@ -104,6 +109,40 @@ def _table_viewport(table: Any) -> Any:
     return table.tree.viewport()
 
 
+def _bare_repaint_ms(curves: Any, repaints: int) -> list[float]:
+    """The baseline: a plain PlotWidget over the curve plot, the same curves' samples in
+    PlotCurveItems, each repaint after new samples (the samples alternate between the
+    drawn ones and a copy nudged by 1e-6, so every ``setData`` is a real change)."""
+    import pyqtgraph as pg
+    from PySide6 import QtCore
+
+    plot = curves.plot
+    bare = pg.PlotWidget(plot.parentWidget())
+    bare.setGeometry(plot.geometry())
+    data = [curves.curve_data(a) for a in curves.shown_avars()]
+    items = [bare.plot(x, y, pen=pg.mkPen(curves.curve_color(a), width=1))
+             for a, (x, y) in zip(curves.shown_avars(), data, strict=True)]
+    bare.setRange(xRange=curves.view_box.viewRange()[0], yRange=curves.view_box.viewRange()[1],
+                  padding=0)
+    bare.show()
+    bare.raise_()
+    app = QtCore.QCoreApplication.instance()
+    for _ in range(5):
+        app.processEvents()
+    nudged = [(x, y + 1e-6) for x, y in data]
+    out: list[float] = []
+    for i in range(repaints):
+        t0 = time.perf_counter()
+        for item, (x, y) in zip(items, nudged if i % 2 else data, strict=True):
+            item.setData(x, y)
+        bare.viewport().repaint()
+        out.append((time.perf_counter() - t0) * 1000.0)
+        app.processEvents()
+    bare.hide()
+    bare.deleteLater()
+    return out
+
+
 def run(moves: int, use_widgets: bool) -> int:
     os.environ.setdefault("RECIPE_EDITOR_SETTINGS_DIR", tempfile.mkdtemp(prefix="bench_gui_"))
     from PySide6 import QtCore, QtGui
@@ -172,11 +211,24 @@ def run(moves: int, use_widgets: bool) -> int:
     median = statistics.median(times_ms)
     p95 = _percentile(times_ms, 0.95)
     fps = renders / wall if wall > 0 else 0.0
+    bare = _bare_repaint_ms(curves, moves)
+    unit = statistics.median(bare)
     print(f"window: {'widgets' if use_widgets else 'MainWindow'} {WIDTH}x{HEIGHT}, "
           f"drag {source} knot {index}, {moves} moves, undo: {doc.undo_text!r}")
-    print(f"drag_curves_ms_median: {median:.2f}")
-    print(f"drag_curves_ms_p95: {p95:.2f}")
+    figures = {
+        "bare_repaint_ms_median": unit,
+        "bare_repaint_ms_p95": _percentile(bare, 0.95),
+        "drag_curves_ms_median": median,
+        "drag_curves_ms_p95": p95,
+    }
+    for name, value in figures.items():
+        print(f"{name}: {value:.2f}")
     print(f"drag_3d_fps: {fps:.1f}")
+    for name, value in figures.items():
+        if not name.startswith("bare_repaint_ms_median"):
+            print(f"{name.replace('_ms', '')}_vs_bare_repaint: {value / unit:.2f}")
+    if fps > 0:
+        print(f"drag_3d_frame_vs_bare_repaint: {1000.0 / fps / unit:.2f}")
     print("breakdown (median ms): " + ", ".join(
         f"{k} {statistics.median(v):.2f}" for k, v in parts_ms.items())
         + "  (event = move handling incl. eval and views' event handlers)")

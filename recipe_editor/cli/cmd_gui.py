@@ -51,7 +51,7 @@ def _rerun_under_xvfb(args: argparse.Namespace) -> int | None:
 
 def run(args: argparse.Namespace) -> int:
     """Open the editor (or take its screenshot); 0 on success, 1 on bad input."""
-    from recipe_editor.qt.main_window import load_document
+    from recipe_editor.model.files import load_document
 
     try:
         document = load_document(args.shot, args.recipe)

@@ -4,7 +4,7 @@ The shot and the recipe are immutable values, so the document's state is just
 the pair ``(shot, recipe)``.  Every edit builds a new pair, re-applies only the
 ingredients that read a changed avar (directly or down a chain), and pushes
 ``(label, before, after)`` on the undo stack: undo and redo reinstall a pair,
-exact by construction.  Each edit emits one :class:`DocumentEvent`.
+exact by construction.  Each edit emits one typed event (``model/events.py``).
 
 Drags (:class:`KnotDrag`) and spinner spins (:class:`Spin`) are sessions: inside
 one, edits emit ``phase="changing"`` events and push nothing; ``finish()`` pushes
@@ -28,8 +28,16 @@ from recipe_editor.core import recipe as _engine
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.sampling import SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
-from recipe_editor.core.ts import Interp, Knot, Spline, evaluate_many
-from recipe_editor.model.events import DocumentEvent, EventEmitter
+from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.model.events import (
+    CurvesChanged,
+    DirtyChanged,
+    DocumentEvents,
+    DocumentReplaced,
+    FrameChanged,
+    Phase,
+    StructureChanged,
+)
 
 if TYPE_CHECKING:
     from recipe_editor.core.rig import Rig
@@ -293,7 +301,7 @@ class Document:
         shot_path: str | None = None,
         recipe_path: str | None = None,
     ) -> None:
-        self.events = EventEmitter()
+        self.events = DocumentEvents()
         # Display samples of the shot's own curves, patched beside a dragged knot.
         self._display_samples = SampleCache(
             size=32, full=lambda spline, t: evaluate_many([spline], t)[0])
@@ -609,8 +617,7 @@ class Document:
             return
         t0 = _time.perf_counter()
         step = self._undo[self._pos - 1]
-        self._install(step.before, t0, "structure" if step.structural else "evaluated",
-                      move_to=self._pos - 1)
+        self._install(step.before, t0, step.structural, move_to=self._pos - 1)
 
     def redo(self) -> None:
         """Reapply the last undone step (nothing to redo: no effect)."""
@@ -619,17 +626,16 @@ class Document:
             return
         t0 = _time.perf_counter()
         step = self._undo[self._pos]
-        self._install(step.after, t0, "structure" if step.structural else "evaluated",
-                      move_to=self._pos + 1)
+        self._install(step.after, t0, step.structural, move_to=self._pos + 1)
 
     # -------------------------------------------------------- not undoable
 
     def set_frame(self, frame: float) -> None:
-        """Move the current frame; emits ``"frame"`` if it changed."""
+        """Move the current frame; emits :class:`FrameChanged` if it changed."""
         f = limits.finite("frame", frame)
         if f != self._frame:
             self._frame = f
-            self.events.emit(DocumentEvent("frame"))
+            self.events.emit(FrameChanged(f))
 
     def mark_saved(self, *, shot_path: str | None = None, recipe_path: str | None = None) -> None:
         """Record that the current state is saved (optionally under new paths)."""
@@ -641,7 +647,7 @@ class Document:
         was = self.dirty
         self._saved_pos = self._pos
         if was:
-            self.events.emit(DocumentEvent("dirty"))
+            self.events.emit(DirtyChanged(False))
 
     def replace(
         self,
@@ -652,7 +658,8 @@ class Document:
         shot_path: str | None = _KEEP,
         recipe_path: str | None = _KEEP,
     ) -> None:
-        """A file was opened: new shot and/or recipe; clears undo, clean; emits ``"document"``."""
+        """A file was opened: new shot and/or recipe; clears undo, clean; emits
+        :class:`DocumentReplaced`."""
         t0 = _time.perf_counter()
         state = _State(shot if shot is not None else self.shot,
                        recipe if recipe is not None else self.recipe)
@@ -675,10 +682,9 @@ class Document:
         self._pos = 0
         self._saved_pos = 0
         self.last_eval_ms = (_time.perf_counter() - t0) * 1e3
-        self.events.emit(DocumentEvent("document", ev.names, ev.recomputed, None,
-                                       self.last_eval_ms))
+        self.events.emit(DocumentReplaced(ev.names, ev.recomputed, self.last_eval_ms))
         if was:
-            self.events.emit(DocumentEvent("dirty"))
+            self.events.emit(DirtyChanged(False))
 
     # ------------------------------------------------------------- sessions
 
@@ -702,31 +708,30 @@ class Document:
         ev = self._evaluate(state, self._eval)
         session._recomputed.extend(ev.recomputed)
         session._structural = session._structural or structural
-        self._emit_change(ev, t0, "structure" if structural else "evaluated", "changing")
+        self._emit_change(ev, t0, structural, "changing")
 
     def _end_session(self, session: _Session, *, commit: bool) -> None:
         t0 = _time.perf_counter()
         self._session = None
         snap = session._snapshot
-        kind = "structure" if session._structural else "evaluated"
+        structural = session._structural
         ingredients = tuple(dict.fromkeys(session._recomputed))
         if not commit:
             changed = self._changed_avars(self._eval, snap)
             self._eval = snap
-            self._finish_event(kind, changed, ingredients, t0)
+            self._finish_event(structural, changed, ingredients, t0)
             return
         now = self._eval.state
         was = self.dirty
         if not (now.shot == snap.state.shot and now.recipe == snap.state.recipe):
             self._push(_Step(session.label, snap.state, now, session._structural))
-        self._finish_event(kind, self._changed_avars(snap, self._eval), ingredients, t0)
+        self._finish_event(structural, self._changed_avars(snap, self._eval), ingredients, t0)
         self._emit_dirty_if_flipped(was)
 
-    def _finish_event(self, kind: str, avars: tuple[str, ...], ingredients: tuple[str, ...],
-                      t0: float) -> None:
+    def _finish_event(self, structural: bool, avars: tuple[str, ...],
+                      ingredients: tuple[str, ...], t0: float) -> None:
         self.last_eval_ms = (_time.perf_counter() - t0) * 1e3
-        self.events.emit(DocumentEvent(kind, avars, ingredients, "changed",  # type: ignore[arg-type]
-                                       self.last_eval_ms))
+        self._emit_curve_event(structural, avars, ingredients, "changed")
 
     # ------------------------------------------------------------- internals
 
@@ -918,7 +923,7 @@ class Document:
         ev = self._evaluate(state, self._eval)
         was = self.dirty
         self._push(_Step(label, current, state, structural))
-        self._emit_change(ev, t0, "structure" if structural else "evaluated", None)
+        self._emit_change(ev, t0, structural, None)
         self._emit_dirty_if_flipped(was)
 
     def _push(self, step: _Step) -> None:
@@ -929,21 +934,26 @@ class Document:
         self._undo.append(step)
         self._pos += 1
 
-    def _install(self, state: _State, t0: float, kind: str, *, move_to: int) -> None:
+    def _install(self, state: _State, t0: float, structural: bool, *, move_to: int) -> None:
         ev = self._evaluate(state, self._eval)
         was = self.dirty
         self._pos = move_to
-        self._emit_change(ev, t0, kind, None)
+        self._emit_change(ev, t0, structural, None)
         self._emit_dirty_if_flipped(was)
 
-    def _emit_change(self, ev: _Evaluation, t0: float, kind: str, phase: str | None) -> None:
+    def _emit_change(self, ev: _Evaluation, t0: float, structural: bool,
+                     phase: Phase | None) -> None:
         old = self._eval
         self._eval = ev
         changed = self._changed_avars(old, ev)
         self.last_eval_ms = (_time.perf_counter() - t0) * 1e3
-        self.events.emit(DocumentEvent(kind, changed, ev.recomputed, phase,  # type: ignore[arg-type]
-                                       self.last_eval_ms))
+        self._emit_curve_event(structural, changed, ev.recomputed, phase)
+
+    def _emit_curve_event(self, structural: bool, avars: tuple[str, ...],
+                          ingredients: tuple[str, ...], phase: Phase | None) -> None:
+        kind = StructureChanged if structural else CurvesChanged
+        self.events.emit(kind(avars, ingredients, phase, self.last_eval_ms))
 
     def _emit_dirty_if_flipped(self, was: bool) -> None:
         if was != self.dirty:
-            self.events.emit(DocumentEvent("dirty"))
+            self.events.emit(DirtyChanged(self.dirty))

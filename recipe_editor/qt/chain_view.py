@@ -31,6 +31,8 @@ from recipe_editor.core.body import body_mesh
 from recipe_editor.core.rig import Rig, avar_names, forward_kinematics
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.rig_json import find_rig
+from recipe_editor.model.document import Document
+from recipe_editor.model.events import CurvesChanged, FrameChanged, StructureChanged, Subscription
 from recipe_editor.qt.render_link import FRAME_TIMEOUT_S, shared_link
 from recipe_editor.qt.timeline import NEUTRAL_COLOR, chain_colors
 from recipe_editor.render import scene as sc
@@ -67,7 +69,7 @@ def _vtk_faces(faces: np.ndarray) -> np.ndarray:
     return f.astype(np.int64).ravel()
 
 
-def joint_role_colors(document: Any, rig: Rig) -> list[str]:
+def joint_role_colors(document: Document, rig: Rig) -> list[str]:
     """Display colour of each rig joint: the source colour for a joint whose avar is an
     ingredient's source, the ingredient's ramp colour for a target's joint, else neutral."""
     colors = [NEUTRAL_COLOR] * len(rig.joints)
@@ -108,14 +110,15 @@ class ChainView(QtWidgets.QWidget):
     #: A message for the status bar (the render process went away).
     message = QtCore.Signal(str)
 
-    def __init__(self, document: Any, parent: QtWidgets.QWidget | None = None) -> None:
+    def __init__(self, document: Document, parent: QtWidgets.QWidget | None = None) -> None:
         super().__init__(parent)
         self.render_count = 0
         #: Milliseconds the last pose update took (sampling, FK, body, points).
         self.last_update_ms = 0.0
         #: Milliseconds the last render took (VTK render and pixel read-back).
         self.last_render_ms = 0.0
-        self._doc: Any = None
+        self._doc: Document = document
+        self._subscription: Subscription | None = None
         self._rig: Rig | None = None
         self._names: list[str] = []
         self._name_set: set[str] = set()
@@ -199,7 +202,7 @@ class ChainView(QtWidgets.QWidget):
     # -- document ------------------------------------------------------------------
 
     @property
-    def document(self) -> Any:
+    def document(self) -> Document:
         """The document this view shows."""
         return self._doc
 
@@ -208,38 +211,45 @@ class ChainView(QtWidgets.QWidget):
         """The rig being shown (``None`` when the character has no rig)."""
         return self._rig
 
-    def set_document(self, document: Any) -> None:
+    def set_document(self, document: Document) -> None:
         """Show ``document`` instead of the current one (rebuilds the scene; the same
         document again just rebuilds)."""
-        if document is self._doc:
+        if document is self._doc and self._subscription is not None:
             self._rebuild()
             return
-        if self._doc is not None:
-            self._doc.events.disconnect(self._on_event)
+        if self._subscription is not None:
+            self._subscription.disconnect()
         self._doc = document
-        events = document.events
-        callback = events.connect(self._on_event)
+        self._subscription = document.events.subscribe(
+            curves=self._on_curves, structure=self._on_structure, frame=self._on_frame,
+            document=lambda _: self._on_document())
         # The document may outlive this widget (deleted with its parent, never shut down).
-        self.destroyed.connect(lambda *_: events.disconnect(callback))
+        self.destroyed.connect(self._subscription.disconnect)
         self._rebuild()
 
-    def _on_event(self, event: Any) -> None:
-        if self._closed:
-            return
-        kind = event.kind
-        if kind == "frame":
-            self._cache_wanted = True
-        elif kind != "dirty":
-            # Curves changed: during a drag each event is a new pose, so cache nothing.
-            self._world_cache = None
-            self._cache_wanted = False
-        if kind == "document":
-            self._rebuild()
-        elif kind == "structure":
+    def _curves_moved(self) -> bool:
+        """Curves changed: during a drag each event is a new pose, so cache nothing."""
+        self._world_cache = None
+        self._cache_wanted = False
+        return not self._closed
+
+    def _on_curves(self, event: CurvesChanged) -> None:
+        if self._curves_moved() and self._touches_pose(event.avars):
+            self._schedule()
+
+    def _on_structure(self, _: StructureChanged) -> None:
+        if self._curves_moved():
             self._refresh_names()
             self._recolor()
             self._schedule()
-        elif kind == "frame" or (kind == "evaluated" and self._touches_pose(event.avars)):
+
+    def _on_document(self) -> None:
+        if self._curves_moved():
+            self._rebuild()
+
+    def _on_frame(self, _: FrameChanged) -> None:
+        if not self._closed:
+            self._cache_wanted = True
             self._schedule()
 
     def _touches_pose(self, avars: tuple[str, ...]) -> bool:
@@ -247,7 +257,7 @@ class ChainView(QtWidgets.QWidget):
         names = self._name_set
         return not avars or any(a in names for a in avars)
 
-    def _rig_for(self, document: Any) -> Rig | None:
+    def _rig_for(self, document: Document) -> Rig | None:
         rig = getattr(document, "rig", None)
         if rig is None and document.shot.character:
             try:
@@ -582,7 +592,7 @@ class ChainView(QtWidgets.QWidget):
             size = int(w * h * 4 * 1.25)
             self._buffer = link.send_buffer(self._view_id, size)
             if self._buffer is None:
-                return  # the link failed: _render_link_lost has rendered here instead
+                return  # the link failed: render_link_lost has rendered here instead
             self._buffer_size = size
         if not self._scene_sent:
             if not link.send(("scene", self._view_id, self._spec)):
@@ -607,7 +617,7 @@ class ChainView(QtWidgets.QWidget):
             self._link.fail(f"the render process did not answer a frame in "
                             f"{FRAME_TIMEOUT_S:g} s")
 
-    def _frame_rendered(self, seq: int, w: int, h: int, ms: float, software: bool) -> None:
+    def frame_rendered(self, seq: int, w: int, h: int, ms: float, software: bool) -> None:
         """The render process has drawn frame ``seq`` into this view's buffer."""
         if seq != self._seq or self._closed:
             return
@@ -621,11 +631,12 @@ class ChainView(QtWidgets.QWidget):
         if self._frame_waiting:
             self._render_soon()
 
-    def _render_link_ready(self) -> None:
+    def render_link_ready(self) -> None:
+        """The render process is up: send the frame that waited for it."""
         if self._frame_waiting and not self._closed:
             self._render_soon()
 
-    def _render_link_lost(self, reason: str = "") -> None:
+    def render_link_lost(self, reason: str = "") -> None:
         """The render process is gone (``reason``): draw here from now on."""
         if self._link is not None and not self._closed and reason:
             self.message.emit(f"3D view: {reason}; drawing it in the editor from now on")
@@ -741,8 +752,8 @@ class ChainView(QtWidgets.QWidget):
         self._render_timer.stop()
         self._watchdog.stop()
         self._in_flight = self._frame_waiting = False
-        if self._doc is not None:
-            self._doc.events.disconnect(self._on_event)
+        if self._subscription is not None:
+            self._subscription.disconnect()
         if self._link is not None:
             self._link.unregister(self._view_id)
             self._link = None

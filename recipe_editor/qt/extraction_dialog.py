@@ -37,6 +37,7 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.extraction import Extraction, ExtractionError, extract_ingredient
 from recipe_editor.core.recipe_types import Recipe
+from recipe_editor.model.document import Document
 from recipe_editor.qt import theme
 
 RESULT_COLUMNS = ("Target", "Shift", "Scale", "Offset", "r²", "rms")
@@ -74,7 +75,7 @@ def merged_recipe(recipe: Recipe, extraction: Extraction) -> Recipe:
 class ExtractionDialog(QDialog):
     """Extraction on the document's shot; "Use as recipe" edits the document's recipe."""
 
-    def __init__(self, document: Any, parent: QWidget | None = None) -> None:
+    def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Extract recipe from animation")
         self.setObjectName("extractionDialog")

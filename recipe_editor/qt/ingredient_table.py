@@ -55,6 +55,8 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core import limits
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
+from recipe_editor.model.document import Document
+from recipe_editor.model.events import CurvesChanged
 from recipe_editor.qt import theme
 from recipe_editor.qt.spinner import Spinner
 
@@ -190,7 +192,7 @@ class IngredientTable(QWidget):
     #: A message for the status bar (an edit the document refused).
     message = Signal(str)
 
-    def __init__(self, document: Any, parent: QWidget | None = None) -> None:
+    def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.document = document
         self._spin: Any = None
@@ -277,9 +279,10 @@ class IngredientTable(QWidget):
         self._values_timer.setInterval(0)
         self._values_timer.timeout.connect(self._flush_values)
 
-        events = document.events
-        callback = events.connect(self._on_event)
-        self.destroyed.connect(lambda *_: events.disconnect(callback))
+        subscription = document.events.subscribe(
+            curves=self._on_curves, structure=self._on_structure,
+            frame=lambda _: self._refresh_values(), document=self._on_structure)
+        self.destroyed.connect(subscription.disconnect)
         self._rebuild()
         if self._top:
             self.select(0)
@@ -637,31 +640,28 @@ class IngredientTable(QWidget):
         x = header.sectionViewportPosition(COL_VALUE)
         vp.repaint(QRect(x, 0, header.sectionSize(COL_VALUE), vp.height()))
 
-    def _on_event(self, event: Any) -> None:
-        kind = event.kind
-        if kind in ("structure", "document"):
-            if self._busy:
-                # A widget of this table caused it: rebuild after its signal handler returns.
-                self._rebuild_timer.start()
-            else:
-                self._rebuild()
-        elif kind == "evaluated":
-            if self._rebuild_timer.isActive():
-                return
-            recipe = self.document.recipe
-            if recipe is not self._shown_recipe:
-                # Only a recipe edit (or its undo) changes what the row widgets show; a knot
-                # drag keeps the very same recipe object.
-                self._refresh_fields(range(len(self._headers)))
-                self._shown_recipe = recipe
-            if event.phase == "changing":
-                # Mid-drag the values trail by one event-loop turn: off the repaint's hot path.
-                self._pending_values |= set(event.avars)
-                self._values_timer.start()
-            else:
-                self._refresh_values(set(event.avars))
-        elif kind == "frame":
-            self._refresh_values()
+    def _on_structure(self, *_: object) -> None:
+        if self._busy:
+            # A widget of this table caused it: rebuild after its signal handler returns.
+            self._rebuild_timer.start()
+        else:
+            self._rebuild()
+
+    def _on_curves(self, event: CurvesChanged) -> None:
+        if self._rebuild_timer.isActive():
+            return
+        recipe = self.document.recipe
+        if recipe is not self._shown_recipe:
+            # Only a recipe edit (or its undo) changes what the row widgets show; a knot
+            # drag keeps the very same recipe object.
+            self._refresh_fields(range(len(self._headers)))
+            self._shown_recipe = recipe
+        if event.phase == "changing":
+            # Mid-drag the values trail by one event-loop turn: off the repaint's hot path.
+            self._pending_values |= set(event.avars)
+            self._values_timer.start()
+        else:
+            self._refresh_values(set(event.avars))
 
     # ------------------------------------------------------------------ edits
     def _guard(self, edit: Callable[[], Any]) -> Any:

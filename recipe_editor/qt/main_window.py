@@ -9,6 +9,7 @@ step named in the Edit menu, the status bar and the remembered dock layout.
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from pathlib import Path
@@ -18,20 +19,29 @@ from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
+    QDialog,
+    QDialogButtonBox,
     QDockWidget,
     QFileDialog,
     QLabel,
     QMainWindow,
+    QMenu,
     QMessageBox,
+    QTextBrowser,
+    QVBoxLayout,
     QWidget,
 )
 
-from recipe_editor.core.recipe_types import Recipe
-from recipe_editor.core.shot import Shot
-from recipe_editor.core.ts import Interp, Knot, Spline
+from recipe_editor.core.spline import Interp, Knot, Spline
 from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.model.document import Document
+from recipe_editor.model.events import CurvesChanged, DocumentReplaced, StructureChanged
+from recipe_editor.model.files import SavedFiles, is_bundled, load_document
+from recipe_editor.model.recovery import RecoveryStore
+from recipe_editor.qt.actions import Command, build_menus, shortcut_html, shortcut_rows
 from recipe_editor.qt.chain_view import ChainView
 from recipe_editor.qt.curve_editor import CurveEditor
+from recipe_editor.qt.curve_interaction import MOUSE_BINDINGS
 from recipe_editor.qt.ingredient_table import IngredientTable
 from recipe_editor.qt.timeline import Timeline
 
@@ -48,68 +58,12 @@ RECOVERY_DELAY_MS = 3000
 STATUS_INTERVAL_MS = 150
 
 
-def _bundled(path: str | os.PathLike[str]) -> bool:
-    """True for the files that ship with the editor (examples stay pristine)."""
-    from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
-
-    resolved = Path(path).resolve()
-    return any(resolved.is_relative_to(root.resolve()) for root in (RESOURCES, EXAMPLE_SHOTS))
-
-
 def _with_shot_suffix(path: str, chosen_filter: str) -> str:
     """``path`` with the extension of the chosen file type when it has none we write."""
     if Path(path).suffix.lower() in (".json", ".usda", ".usdc", ".usd"):
         return path
     kind = ".usda" if "usda" in chosen_filter else ".usdc" if "usdc" in chosen_filter else ".json"
     return path + kind
-
-
-def _with_recipe_reference(shot: Shot, shot_path: str, recipe_path: str | None) -> Shot:
-    """``shot`` naming its recipe in ``metadata["recipe"]`` as :func:`recipe_for_shot` finds
-    it from ``shot_path``: a bundled recipe by name, any other relative to the shot's folder.
-    Without a saved recipe the shot is written as it is."""
-    from dataclasses import replace
-
-    from recipe_editor.resources import RESOURCES
-
-    if not recipe_path or not Path(recipe_path).is_file():
-        return shot
-    recipe = Path(recipe_path).resolve()
-    if recipe.is_relative_to(RESOURCES.resolve()):
-        named = recipe.stem
-    else:
-        named = Path(os.path.relpath(recipe, Path(shot_path).resolve().parent)).as_posix()
-    metadata = dict(shot.metadata) if isinstance(shot.metadata, dict) else {}
-    if metadata.get("recipe") == named:
-        return shot
-    metadata["recipe"] = named
-    return replace(shot, metadata=metadata)
-
-
-def recipe_for_shot(shot: Shot, shot_path: str | os.PathLike[str] | None) -> Path | None:
-    """The recipe a shot asks for: ``metadata["recipe"]`` (relative to the shot's folder,
-    or a bundled recipe's name), else the bundled default for the bundled default shot, else
-    for another bundled example shot the bundled recipe of the same name."""
-    from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT, EXAMPLE_SHOTS, resource_path
-
-    named = shot.metadata.get("recipe") if isinstance(shot.metadata, dict) else None
-    if isinstance(named, str) and named:
-        candidates = []
-        if shot_path is not None:
-            candidates.append(Path(shot_path).resolve().parent / named)
-        candidates.append(Path(named))
-        stem = named if named.endswith(".json") else f"{named}.json"
-        candidates.append(resource_path("recipes", stem))
-        for c in candidates:
-            if c.is_file():
-                return c
-    if shot_path is not None and Path(shot_path).resolve() == DEFAULT_SHOT.resolve():
-        return DEFAULT_RECIPE
-    if shot_path is not None and Path(shot_path).resolve().parent == EXAMPLE_SHOTS.resolve():
-        same = resource_path("recipes", f"{Path(shot_path).stem}.json")
-        if same.is_file():
-            return same
-    return None
 
 
 def _problems_text(problems: list[Problem]) -> str:
@@ -125,8 +79,8 @@ class MainWindow(QMainWindow):
     :class:`~recipe_editor.model.recovery.RecoveryStore` for crash copies, or None.
     """
 
-    def __init__(self, document: Any, *, settings: QSettings | None = None,
-                 restore_layout: bool = True, recovery: Any = None,
+    def __init__(self, document: Document, *, settings: QSettings | None = None,
+                 restore_layout: bool = True, recovery: RecoveryStore | None = None,
                  parent: QWidget | None = None) -> None:
         super().__init__(parent)
         from recipe_editor.qt.app import make_settings
@@ -136,8 +90,7 @@ class MainWindow(QMainWindow):
         self._persist_layout = restore_layout
         self._recovery = recovery
         self._discard_on_close = False
-        self._saved_shot: Shot = document.shot
-        self._saved_recipe: Recipe = document.recipe
+        self.files = SavedFiles(document)
         self.setObjectName("recipeEditorMainWindow")
         self.setDockOptions(QMainWindow.DockOption.AnimatedDocks
                             | QMainWindow.DockOption.AllowNestedDocks)
@@ -169,9 +122,11 @@ class MainWindow(QMainWindow):
         self.curve_editor.knotSelectionChanged.connect(self._on_knot_selection)
         self.curve_editor.message.connect(self.show_message)
         self.chain_view.message.connect(self.show_message)
-        events = document.events
-        callback = events.connect(self._on_event)
-        self.destroyed.connect(lambda *_: events.disconnect(callback))
+        subscription = document.events.subscribe(
+            curves=self._on_curves, structure=self._on_curves,
+            frame=lambda _: self._update_frame_label(),
+            dirty=lambda _: self._on_dirty(), document=self._on_document)
+        self.destroyed.connect(subscription.disconnect)
 
         # Mid-drag the status bar follows at a few updates a second, painted at once, off the
         # curve editor's repaint: every label change would repaint the whole bar.
@@ -230,98 +185,102 @@ class MainWindow(QMainWindow):
             w.setMinimumWidth(120)
             bar.addPermanentWidget(w, stretch)
 
-    def _action(self, text: str, slot: Any, shortcut: Any = None, tip: str = "") -> QAction:
-        action = QAction(text, self)
-        if shortcut is not None:
-            if isinstance(shortcut, list):
-                action.setShortcuts(shortcut)
-            else:
-                action.setShortcut(shortcut)
-        if tip:
-            action.setStatusTip(tip)
-        action.triggered.connect(lambda *_: slot())
-        self.addAction(action)
-        return action
+    def commands(self) -> list[Command]:
+        """Every menu command, in menu order (menus, shortcuts and Help come from it)."""
+        std = QKeySequence.StandardKey
+        c = Command
+        interp = (("curve", "&Curve Interpolation", Interp.CURVE, "Alt+1"),
+                  ("linear", "&Linear Interpolation", Interp.LINEAR, "Alt+2"),
+                  ("held", "&Stepped (Held) Interpolation", Interp.HELD, "Alt+3"))
+        return [
+            c("&File", "open_shot", "Open &Shot…", self.open_shot_dialog, (std.Open,),
+              "Open a shot (JSON or OpenUSD)"),
+            c("&File", "open_recipe", "Open &Recipe…", self.open_recipe_dialog,
+              ("Ctrl+Shift+O",), "Open a recipe (JSON)"),
+            c("&File", "save", "&Save Recipe", self.save_recipe, (std.Save,),
+              "Save the recipe (a bundled recipe is saved as a copy)", separator_before=True),
+            c("&File", "save_as", "Save Recipe &As…", self.save_recipe_as, ("Ctrl+Shift+S",),
+              "Save the recipe to a new file"),
+            c("&File", "save_shot", "Save S&hot", self.save_shot, ("Ctrl+Alt+S",),
+              "Save the shot with its source curves as edited (the recipe re-applies on open)"),
+            c("&File", "save_shot_as", "Save Shot As…", self.save_shot_as, (),
+              "Save the shot to a new file"),
+            c("&File", "export", "&Export Applied Shot…", self.export_shot_dialog, ("Ctrl+E",),
+              "Write the shot with every target authored as a spline"),
+            c("&File", "extract", "E&xtract Recipe…", self.open_extraction_dialog,
+              ("Ctrl+Shift+E",), "Extract scale, offset and shift from example animation",
+              separator_before=True),
+            c("&File", "quit", "&Quit", self.close, (std.Quit,), "Close the editor",
+              separator_before=True),
+            c("&Edit", "undo", "&Undo", self.undo, (std.Undo,), "Undo the last step"),
+            c("&Edit", "redo", "&Redo", self.redo, ("Ctrl+Shift+Z", "Ctrl+Y"),
+              "Redo the last undone step"),
+            c("&Edit", "delete", "&Delete Knot", self.delete_selected, ("Del",),
+              "Delete the selected knot (in the table: the selected row)", window_only=True,
+              separator_before=True),
+            c("&Edit", "add_ingredient", "Add &Ingredient", self.ingredient_table.add_ingredient,
+              (), "Add an ingredient driven by the first source avar", separator_before=True),
+            # Like the Graph Editor's tangent buttons: they act on the selected knot, one undo
+            # step each. The keys follow Maya's: the interpolation of the segment after it.
+            *(c("&Key", f"interp_{name}", text, functools.partial(self.set_selected_interp, mode),
+                (keys,), "Interpolation of the segment after the selected knot")
+              for name, text, mode, keys in interp),
+            c("&Key", "auto_tangents", "&Auto-Ease Tangents", self.auto_ease_selected,
+              ("Alt+4",), "Tangents as OpenUSD's auto-ease gives them (Maya's auto ease)",
+              separator_before=True),
+            c("&Key", "flat_tangents", "&Flat Tangents", self.flatten_selected, ("Alt+5",),
+              "Zero slope on both sides of the selected knot"),
+            c("&View", "frame_all", "&Frame All", self.curve_editor.frame_all, ("F",),
+              "Fit the curve editor to every visible curve", window_only=True),
+            c("&View", "play", "&Play / Pause", self.timeline.toggle_play, ("Space",),
+              "Play or pause the shot", window_only=True),
+            c("&Help", "shortcuts", "&Keyboard Shortcuts", self.show_shortcuts, ("F1",),
+              "Every command and its keys"),
+        ]
 
     def _build_menus(self) -> None:
-        key = QKeySequence
-        file_menu = self.menuBar().addMenu("&File")
-        self.open_shot_action = self._action("Open &Shot…", self.open_shot_dialog,
-                                             key.StandardKey.Open, "Open a shot (JSON or OpenUSD)")
-        self.open_recipe_action = self._action("Open &Recipe…", self.open_recipe_dialog,
-                                               key("Ctrl+Shift+O"), "Open a recipe (JSON)")
-        self.save_action = self._action("&Save Recipe", self.save_recipe, key.StandardKey.Save)
-        self.save_as_action = self._action("Save Recipe &As…", self.save_recipe_as,
-                                           key("Ctrl+Shift+S"))
-        self.save_shot_action = self._action(
-            "Save S&hot", self.save_shot, key("Ctrl+Alt+S"),
-            "Save the shot with its source curves as edited (the recipe re-applies on open)")
-        self.save_shot_as_action = self._action("Save Shot As…", self.save_shot_as)
-        self.export_action = self._action("&Export Applied Shot…", self.export_shot_dialog,
-                                          key("Ctrl+E"),
-                                          "Write the shot with every target authored as a spline")
-        self.extract_action = self._action("E&xtract Recipe…", self.open_extraction_dialog,
-                                           key("Ctrl+Shift+E"),
-                                           "Extract scale, offset and shift from example animation")
-        self.quit_action = self._action("&Quit", self.close, key.StandardKey.Quit)
-        for a in (self.open_shot_action, self.open_recipe_action, None, self.save_action,
-                  self.save_as_action, self.save_shot_action, self.save_shot_as_action,
-                  self.export_action, None, self.extract_action, None, self.quit_action):
-            if a is None:
-                file_menu.addSeparator()
-            else:
-                file_menu.addAction(a)
-
-        edit_menu = self.menuBar().addMenu("&Edit")
-        self.undo_action = self._action("&Undo", self.undo, key.StandardKey.Undo)
-        self.redo_action = self._action("&Redo", self.redo, [key("Ctrl+Shift+Z"), key("Ctrl+Y")])
-        self.delete_action = self._action("&Delete Knot", self.delete_selected,
-                                          key(Qt.Key.Key_Delete), "Delete the selected knot")
-        self.add_ingredient_action = self._action("Add &Ingredient",
-                                                  self.ingredient_table.add_ingredient)
-        for a in (self.undo_action, self.redo_action, None, self.delete_action, None,
-                  self.add_ingredient_action, self.extract_action):
-            if a is None:
-                edit_menu.addSeparator()
-            else:
-                edit_menu.addAction(a)
-
-        # Like the Graph Editor's tangent buttons: they act on the selected knot, one undo
-        # step each. The keys follow Maya's: the interpolation of the segment after the knot.
-        key_menu = self.menuBar().addMenu("&Key")
-        self.interp_actions: dict[Interp, QAction] = {}
-        for label, interp, shortcut in (("&Curve Interpolation", Interp.CURVE, "Alt+1"),
-                                        ("&Linear Interpolation", Interp.LINEAR, "Alt+2"),
-                                        ("&Stepped (Held) Interpolation", Interp.HELD, "Alt+3")):
-            action = self._action(label, lambda m=interp: self.set_selected_interp(m),
-                                  key(shortcut), "Interpolation of the segment after the knot")
-            self.interp_actions[interp] = action
-            key_menu.addAction(action)
-        key_menu.addSeparator()
-        self.auto_tangents_action = self._action(
-            "&Auto-Ease Tangents", self.auto_ease_selected, key("Alt+4"),
-            "Tangents as OpenUSD's auto-ease gives them (Maya's auto ease)")
-        self.flat_tangents_action = self._action(
-            "&Flat Tangents", self.flatten_selected, key("Alt+5"),
-            "Zero slope on both sides of the knot")
-        key_menu.addAction(self.auto_tangents_action)
-        key_menu.addAction(self.flat_tangents_action)
-
-        view_menu = self.menuBar().addMenu("&View")
-        self.frame_all_action = self._action("&Frame All", self.curve_editor.frame_all, key("F"),
-                                             "Fit the curve editor to every visible curve")
-        self.play_action = self._action("&Play / Pause", self.timeline.toggle_play, key("Space"))
-        self.reset_layout_action = self._action("&Reset Layout", self.reset_layout)
-        view_menu.addAction(self.frame_all_action)
-        view_menu.addAction(self.play_action)
+        self.menus: dict[str, QMenu] = {}
+        self.action_map = build_menus(self, [c for c in self.commands() if c.menu != "&Help"],
+                                   self.menus)
+        view_menu = self.menus["&View"]
         view_menu.addSeparator()
         for dock in (self.ingredient_dock, self.chain_dock, self.timeline_dock):
             view_menu.addAction(dock.toggleViewAction())
         view_menu.addSeparator()
-        view_menu.addAction(self.reset_layout_action)
-        # Single-key shortcuts must not fire while the animator types into a field.
-        for a in (self.frame_all_action, self.play_action, self.delete_action):
-            a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+        self.action_map.update(build_menus(self, [
+            Command("&View", "reset_layout", "&Reset Layout", self.reset_layout,
+                    tip="Put every pane back where it starts")], self.menus))
+        self.action_map.update(build_menus(
+            self, [c for c in self.commands() if c.menu == "&Help"], self.menus))
+        a = self.action_map
+        self.undo_action, self.redo_action = a["undo"], a["redo"]
+        self.auto_tangents_action = a["auto_tangents"]
+        self.flat_tangents_action = a["flat_tangents"]
+        self.interp_actions: dict[Interp, QAction] = {
+            Interp.CURVE: a["interp_curve"], Interp.LINEAR: a["interp_linear"],
+            Interp.HELD: a["interp_held"]}
+
+    def shortcut_rows(self) -> list[tuple[str, str, str, str]]:
+        """``(menu, command, keys, tip)`` of every menu command with keys, from the actions."""
+        return shortcut_rows(self.menus)
+
+    def show_shortcuts(self) -> QDialog:
+        """Help > Keyboard Shortcuts: every command with keys, read from the actions."""
+        dialog = QDialog(self)
+        dialog.setObjectName("shortcutsDialog")
+        dialog.setWindowTitle("Keyboard shortcuts")
+        text = QTextBrowser(dialog)
+        text.setObjectName("shortcutsText")
+        text.setHtml(shortcut_html(self.shortcut_rows(), MOUSE_BINDINGS))
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close, dialog)
+        buttons.rejected.connect(dialog.reject)
+        lay = QVBoxLayout(dialog)
+        lay.addWidget(text)
+        lay.addWidget(buttons)
+        dialog.resize(720, 620)
+        dialog.setModal(False)
+        dialog.show()
+        return dialog
 
     # ------------------------------------------------------------------ layout
     def _restore_layout(self) -> None:
@@ -358,30 +317,27 @@ class MainWindow(QMainWindow):
         self.resizeDocks([self.timeline_dock], [40], Qt.Orientation.Vertical)
 
     # ------------------------------------------------------------------ events
-    def _on_event(self, event: Any) -> None:
-        kind = event.kind
-        if kind in ("evaluated", "structure"):
-            text = f"eval {event.elapsed_ms:.1f} ms"
-            if event.phase == "changing":
-                self._defer_status("eval", text)
-            else:
-                self._set_status("eval", text)
-            if event.phase != "changing":
-                self._update_undo_actions()
-                self._schedule_recovery()
-        elif kind == "frame":
-            self._update_frame_label()
-        elif kind == "dirty":
-            self._update_title()
-            self._update_undo_actions()
-            self._schedule_recovery()
-        elif kind == "document":
-            self._set_status("eval", f"eval {event.elapsed_ms:.1f} ms")
-            self._update_title()
-            self._update_undo_actions()
-            self._update_frame_label()
-            selected = self.ingredient_table.selected()[0]
-            self.curve_editor.set_ingredient(selected if selected >= 0 else None)
+    def _on_curves(self, event: CurvesChanged | StructureChanged) -> None:
+        text = f"eval {event.elapsed_ms:.1f} ms"
+        if event.phase == "changing":
+            self._defer_status("eval", text)
+            return
+        self._set_status("eval", text)
+        self._update_undo_actions()
+        self._schedule_recovery()
+
+    def _on_dirty(self) -> None:
+        self._update_title()
+        self._update_undo_actions()
+        self._schedule_recovery()
+
+    def _on_document(self, event: DocumentReplaced) -> None:
+        self._set_status("eval", f"eval {event.elapsed_ms:.1f} ms")
+        self._update_title()
+        self._update_undo_actions()
+        self._update_frame_label()
+        selected = self.ingredient_table.selected()[0]
+        self.curve_editor.set_ingredient(selected if selected >= 0 else None)
 
     def _on_ingredient_selected(self, index: int) -> None:
         self.curve_editor.set_ingredient(index if index >= 0 else None)
@@ -532,22 +488,12 @@ class MainWindow(QMainWindow):
 
     # ------------------------------------------------------------------- files
     def is_modified(self) -> bool:
-        """Unsaved changes: the document says dirty, or the shot or recipe differ from
-        what was last read or written."""
-        doc = self.document
-        return bool(doc.dirty or doc.shot != self._saved_shot or doc.recipe != self._saved_recipe)
+        """Unsaved changes (see :class:`~recipe_editor.model.files.SavedFiles`)."""
+        return self.files.modified
 
-    def _shot_modified(self) -> bool:
-        return self.document.shot != self._saved_shot
-
-    def _recipe_modified(self) -> bool:
-        return self.document.recipe != self._saved_recipe
-
-    def _mark_saved_if_clean(self) -> None:
-        if not self._shot_modified() and not self._recipe_modified():
-            self.document.mark_saved()
-            if self._recovery is not None:
-                self._recovery.clear()
+    def _after_save(self) -> None:
+        if not self.files.modified and self._recovery is not None:
+            self._recovery.clear()
         self._update_title()
 
     def _show_load_error(self, what: str, path: str, problems: list[Problem]) -> None:
@@ -565,57 +511,26 @@ class MainWindow(QMainWindow):
     def open_shot(self, path: str | os.PathLike[str]) -> bool:
         """Open a shot (keeping the recipe when it fits, else the one the shot asks for);
         on failure shows the problems and leaves the document untouched."""
-        from recipe_editor.io.recipe_json import load_recipe
-        from recipe_editor.io.rig_json import find_rig
-        from recipe_editor.io.shots import load_shot
-
         path = str(path)
+        self.commit_pending()
         try:
-            shot = load_shot(path)
-            wanted = recipe_for_shot(shot, path)
-            recipe = load_recipe(wanted) if wanted is not None else None
+            note = self.files.open_shot(path)
         except LoadError as exc:
             self._show_load_error("the shot", path, exc.problems)
             return False
-        self.commit_pending()
-        doc = self.document
-        rig = find_rig(shot.character) if shot.character else None
-        recipe_path = str(wanted) if wanted is not None else doc.recipe_path
-        if recipe is None:
-            recipe = doc.recipe
-        try:
-            doc.replace(shot=shot, recipe=recipe, rig=rig, shot_path=path, recipe_path=recipe_path)
-        except ValueError as exc:
-            empty = Recipe(name="untitled", character=shot.character)
-            try:
-                doc.replace(shot=shot, recipe=empty, rig=rig, shot_path=path, recipe_path=None)
-            except ValueError:
-                self._show_load_error("the shot", path, [Problem(path, "", str(exc))])
-                return False
-            self.show_message(f"the recipe does not fit this shot ({exc}); started an empty one")
-        self._saved_shot = doc.shot
-        self._saved_recipe = doc.recipe
         self._update_title()
-        self.show_message(f"opened {Path(path).name}")
+        self.show_message(note or f"opened {Path(path).name}")
         return True
 
     def open_recipe(self, path: str | os.PathLike[str]) -> bool:
         """Open a recipe onto the current shot; failure shows the problems, changes nothing."""
-        from recipe_editor.io.recipe_json import load_recipe
-
         path = str(path)
+        self.commit_pending()
         try:
-            recipe = load_recipe(path)
+            self.files.open_recipe(path)
         except LoadError as exc:
             self._show_load_error("the recipe", path, exc.problems)
             return False
-        self.commit_pending()
-        try:
-            self.document.replace(recipe=recipe, recipe_path=path)
-        except ValueError as exc:
-            self._show_load_error("the recipe", path, [Problem(path, "", str(exc))])
-            return False
-        self._saved_recipe = self.document.recipe
         self._update_title()
         self.show_message(f"opened {Path(path).name}")
         return True
@@ -623,7 +538,7 @@ class MainWindow(QMainWindow):
     def save_recipe(self) -> bool:
         """Save the recipe to its file (asks for one when it has none)."""
         path = self.document.recipe_path
-        if not path or _bundled(path):
+        if not path or is_bundled(path):
             # The bundled examples stay pristine: saving them asks where to put a copy.
             return self.save_recipe_as()
         return self.save_recipe_to(path)
@@ -640,15 +555,11 @@ class MainWindow(QMainWindow):
 
     def save_recipe_to(self, path: str | os.PathLike[str]) -> bool:
         """Write the recipe JSON to ``path`` (atomically); True on success."""
-        from recipe_editor.io.recipe_json import save_recipe
-
         path = str(path)
         if not self._write("Could not save the recipe", path,
-                           lambda: save_recipe(self.document.recipe, path)):
+                           lambda: self.files.save_recipe(path)):
             return False
-        self.document.recipe_path = path
-        self._saved_recipe = self.document.recipe
-        self._mark_saved_if_clean()
+        self._after_save()
         self.show_message(f"saved {Path(path).name}")
         return True
 
@@ -670,14 +581,14 @@ class MainWindow(QMainWindow):
         """Save the shot, source curves as edited, to its file (asks for one when it has
         none or is a bundled example)."""
         path = self.document.shot_path
-        if not path or _bundled(path):
+        if not path or is_bundled(path):
             return self.save_shot_as()
         return self.save_shot_to(path)
 
     def save_shot_as(self) -> bool:
         """Ask for a file and save the shot there (JSON or USD by extension)."""
         doc = self.document
-        start = Path(doc.shot_path).name if doc.shot_path and _bundled(doc.shot_path) \
+        start = Path(doc.shot_path).name if doc.shot_path and is_bundled(doc.shot_path) \
             else doc.shot_path or "shot.json"
         path, chosen = QFileDialog.getSaveFileName(self, "Save shot as", start, EXPORT_FILTER)
         if not path:
@@ -687,16 +598,10 @@ class MainWindow(QMainWindow):
     def save_shot_to(self, path: str | os.PathLike[str]) -> bool:
         """Write the shot to ``path`` (atomically), naming the recipe it goes with, so that
         opening it again brings the same recipe; True on success."""
-        from recipe_editor.io.shots import save_shot
-
         path = str(path)
-        shot = self.document.shot
-        if not self._write("Could not save the shot", path, lambda: save_shot(
-                _with_recipe_reference(shot, path, self.document.recipe_path), path)):
+        if not self._write("Could not save the shot", path, lambda: self.files.save_shot(path)):
             return False
-        self.document.shot_path = path
-        self._saved_shot = shot
-        self._mark_saved_if_clean()
+        self._after_save()
         self.show_message(f"saved {Path(path).name}")
         return True
 
@@ -713,14 +618,11 @@ class MainWindow(QMainWindow):
 
     def export_shot_to(self, path: str | os.PathLike[str]) -> bool:
         """Write ``document.applied_shot()`` to ``path``; the shot's edits count as saved."""
-        from recipe_editor.io.shots import save_shot
-
         path = str(path)
         if not self._write("Could not export the shot", path,
-                           lambda: save_shot(self.document.applied_shot(), path)):
+                           lambda: self.files.export_shot(path)):
             return False
-        self._saved_shot = self.document.shot
-        self._mark_saved_if_clean()
+        self._after_save()
         self.show_message(f"exported {Path(path).name}")
         return True
 
@@ -745,11 +647,7 @@ class MainWindow(QMainWindow):
         self.commit_pending()
         if not self.is_modified():
             return True
-        what = []
-        if self._recipe_modified() or (self.document.dirty and not self._shot_modified()):
-            what.append("the recipe")
-        if self._shot_modified():
-            what.append("the shot's source curves")
+        what = self.files.unsaved_parts()
         box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes",
                           f"Save the changes to {' and '.join(what) or 'the document'}?",
                           QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
@@ -765,7 +663,7 @@ class MainWindow(QMainWindow):
             return True
         if ("the recipe" in what) and not self.save_recipe():
             return False
-        return not self._shot_modified() or self.save_shot()
+        return not self.files.shot_modified or self.save_shot()
 
     # ------------------------------------------------------------- recovery
     def _schedule_recovery(self) -> None:
@@ -812,7 +710,7 @@ class MainWindow(QMainWindow):
                     return False
                 path.unlink(missing_ok=True)
                 # The restored work is unsaved: keep the window marked modified.
-                self._saved_shot = self._saved_recipe = None  # type: ignore[assignment]
+                self.files.forget()
                 self._update_title()
                 self._schedule_recovery()
                 return True
@@ -840,24 +738,3 @@ class MainWindow(QMainWindow):
         self.chain_view.shutdown()
         event.accept()
 
-
-def load_document(shot_path: str | os.PathLike[str] | None,
-                  recipe_path: str | os.PathLike[str] | None = None) -> Any:
-    """A document from files: the shot (default: the bundled example), the given recipe or
-    the one the shot asks for (else an empty one), and the character's rig.
-
-    ``LoadError`` for unreadable files; ``ValueError`` when the recipe does not fit the shot.
-    """
-    from recipe_editor.io.recipe_json import load_recipe
-    from recipe_editor.io.rig_json import find_rig
-    from recipe_editor.io.shots import load_shot
-    from recipe_editor.model.document import Document
-    from recipe_editor.resources import DEFAULT_SHOT
-
-    shot_path = str(shot_path) if shot_path is not None else str(DEFAULT_SHOT)
-    shot = load_shot(shot_path)
-    wanted = Path(recipe_path) if recipe_path is not None else recipe_for_shot(shot, shot_path)
-    recipe = load_recipe(wanted) if wanted is not None else None
-    rig = find_rig(shot.character) if shot.character else None
-    return Document(shot, recipe, rig, shot_path=shot_path,
-                    recipe_path=str(wanted) if wanted is not None else None)

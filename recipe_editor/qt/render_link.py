@@ -13,7 +13,7 @@ import atexit
 import os
 import sys
 import weakref
-from typing import Any
+from typing import Any, Protocol
 
 from PySide6 import QtCore
 
@@ -27,6 +27,19 @@ FRAME_TIMEOUT_S = 10.0
 MODE_VARIABLE = "RECIPE_EDITOR_3D_RENDER"
 
 
+class RenderView(Protocol):
+    """What the link calls on a view it draws for."""
+
+    def frame_rendered(self, seq: int, w: int, h: int, ms: float, software: bool) -> None:
+        """Frame ``seq`` (``w`` x ``h``, drawn in ``ms``) is in the view's buffer."""
+
+    def render_link_ready(self) -> None:
+        """The render process has started."""
+
+    def render_link_lost(self, reason: str = "") -> None:
+        """The render process is gone (``reason``): the view draws itself from now on."""
+
+
 class RenderLink(QtCore.QObject):
     """A running render process and the views it draws for (see the module docstring)."""
 
@@ -35,7 +48,7 @@ class RenderLink(QtCore.QObject):
         self.client = RenderClient()
         self.failed = False
         self.closed = False
-        self._views: dict[int, weakref.ReferenceType[Any]] = {}
+        self._views: dict[int, weakref.ReferenceType[RenderView]] = {}
         self._next_id = 1
         self._notifier = QtCore.QSocketNotifier(self.client.fileno(),
                                                 QtCore.QSocketNotifier.Type.Read, self)
@@ -50,7 +63,7 @@ class RenderLink(QtCore.QObject):
         """True once the process has started and until it fails."""
         return self.client.ready and not (self.failed or self.closed)
 
-    def register(self, view: Any) -> int:
+    def register(self, view: RenderView) -> int:
         """A new id for ``view`` (held weakly)."""
         view_id = self._next_id
         self._next_id += 1
@@ -92,7 +105,7 @@ class RenderLink(QtCore.QObject):
         self._start_timer.stop()
         self.client.close()
         for view in self._live_views():
-            view._render_link_lost(reason)
+            view.render_link_lost(reason)
 
     def _on_readable(self, *_: Any) -> None:
         if self.failed or self.closed:
@@ -106,19 +119,19 @@ class RenderLink(QtCore.QObject):
             if msg[0] == "ready":
                 self._start_timer.stop()
                 for view in self._live_views():
-                    view._render_link_ready()
+                    view.render_link_ready()
                 continue
-            view = self._views.get(msg[1])
-            target = view() if view is not None else None
+            ref = self._views.get(msg[1])
+            target = ref() if ref is not None else None
             if target is None:
                 continue
             if msg[0] == "frame":
                 _, _, seq, w, h, ms, software = msg
-                target._frame_rendered(seq, w, h, ms, software)
+                target.frame_rendered(seq, w, h, ms, software)
             elif msg[0] == "error":
                 print(f"recipe-editor: the 3D render process failed a frame:\n{msg[2]}",
                       file=sys.stderr)
-                target._render_link_lost("the render process failed a frame")
+                target.render_link_lost("the render process failed a frame")
 
     def _start_timed_out(self) -> None:
         if not self.client.ready:
@@ -134,7 +147,7 @@ class RenderLink(QtCore.QObject):
               file=sys.stderr)
         self.close(reason)
 
-    def _live_views(self) -> list[Any]:
+    def _live_views(self) -> list[RenderView]:
         return [v for v in (ref() for ref in list(self._views.values())) if v is not None]
 
 

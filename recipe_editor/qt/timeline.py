@@ -10,13 +10,13 @@ time, so a slow repaint drops frames instead of slowing the animation down.
 
 from __future__ import annotations
 
-import functools
 import math
 import time
-from typing import Any
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
+from recipe_editor.model.document import Document
+from recipe_editor.model.events import Subscription
 from recipe_editor.qt import theme
 
 #: Joints or avars that no ingredient touches.
@@ -220,9 +220,10 @@ class Timeline(QtWidgets.QWidget):
 
     playingChanged = QtCore.Signal(bool)
 
-    def __init__(self, document: Any, parent: QtWidgets.QWidget | None = None) -> None:
+    def __init__(self, document: Document, parent: QtWidgets.QWidget | None = None) -> None:
         super().__init__(parent)
-        self._doc: Any = None
+        self._doc: Document = document
+        self._subscription: Subscription | None = None
         self._play_t0 = 0.0
         self._play_f0 = 0
         style = self.style()
@@ -279,26 +280,24 @@ class Timeline(QtWidgets.QWidget):
     # -- document ------------------------------------------------------------------
 
     @property
-    def document(self) -> Any:
+    def document(self) -> Document:
         """The document this timeline drives."""
         return self._doc
 
-    def set_document(self, document: Any) -> None:
+    def set_document(self, document: Document) -> None:
         """Follow ``document`` instead of the current one."""
-        if self._doc is not None:
-            self._doc.events.disconnect(self._on_event)
+        if self._subscription is not None:
+            self._subscription.disconnect()
         self._doc = document
-        document.events.connect(self._on_event)
-        self.destroyed.connect(functools.partial(_disconnect_quietly, document, self._on_event))
+        # The document may outlive its views (a window closed, the document kept).
+        self._subscription = document.events.subscribe(
+            frame=lambda _: self._refresh_frame(), document=lambda _: self._refresh_all())
+        self.destroyed.connect(self._subscription.disconnect)
+        self._refresh_all()
+
+    def _refresh_all(self) -> None:
         self._refresh_range()
         self._refresh_frame()
-
-    def _on_event(self, event: Any) -> None:
-        if event.kind == "frame":
-            self._refresh_frame()
-        elif event.kind == "document":
-            self._refresh_range()
-            self._refresh_frame()
 
     def _range(self) -> tuple[int, int]:
         shot = self._doc.shot
@@ -410,7 +409,3 @@ class Timeline(QtWidgets.QWidget):
         if finished:
             self.pause()
 
-
-def _disconnect_quietly(document: Any, callback: Any, *_: object) -> None:
-    # The document may outlive its views (a window closed, the document kept).
-    document.events.disconnect(callback)

@@ -69,7 +69,7 @@ def test_a_recipe_that_does_not_fit_the_shot_exits_1(tmp_path, capsys):
 
 
 def test_the_recipe_a_shot_asks_for(tmp_path):
-    from recipe_editor.qt.main_window import recipe_for_shot
+    from recipe_editor.model.files import recipe_for_shot
 
     assert recipe_for_shot(Shot(), DEFAULT_SHOT) == DEFAULT_RECIPE
     assert recipe_for_shot(Shot(), tmp_path / "other.json") is None

@@ -20,7 +20,14 @@ from recipe_editor.core.ts import (
     evaluate,
 )
 from recipe_editor.model.document import MIN_KNOT_GAP, Document, _flat_knot
-from recipe_editor.model.events import DocumentEvent, EventEmitter
+from recipe_editor.model.events import (
+    CurvesChanged,
+    DirtyChanged,
+    DocumentEvent,
+    DocumentEvents,
+    FrameChanged,
+    StructureChanged,
+)
 
 
 def swing(n: int = 9, step: float = 6.0, amp: float = 20.0, start: float = 1.0) -> Spline:
@@ -278,7 +285,7 @@ def test_set_target_scale_recomputes_only_that_ingredient(doc: Document, calls) 
     rec = Recorder(doc)
     doc.set_target("fin", "fin_l.ry", scale=-3.0)
     assert calls == [("fin", ("fin_l.ry",))]
-    assert rec.events[0] == DocumentEvent("evaluated", ("fin_l.ry",), ("fin",), None,
+    assert rec.events[0] == CurvesChanged(("fin_l.ry",), ("fin",), None,
                                           rec.events[0].elapsed_ms)
     # Only the changed target is re-applied, not its siblings.
     calls.clear()
@@ -580,24 +587,38 @@ def test_an_invalid_edit_inside_a_spin_keeps_the_spin_going(doc: Document) -> No
 
 
 def test_emitter_connects_and_disconnects() -> None:
-    em = EventEmitter()
+    em = DocumentEvents()
     got: list[str] = []
 
-    def a(e: DocumentEvent) -> None:
+    def a(e: FrameChanged) -> None:
         got.append("a")
-        em.disconnect(a)  # disconnecting while being called is safe
+        em.frame.disconnect(a)  # disconnecting while being called is safe
 
-    def b(e: DocumentEvent) -> None:
+    def b(e: FrameChanged) -> None:
         got.append("b")
 
-    em.connect(a)
-    em.connect(b)
-    em.connect(b)
-    em.emit(DocumentEvent("frame"))
-    em.emit(DocumentEvent("frame"))
-    assert got == ["a", "b", "b"] and len(em) == 1
-    em.disconnect(a)
-    with pytest.raises(ValueError, match="kind"):
-        DocumentEvent("bogus")  # type: ignore[arg-type]
+    em.frame.connect(a)
+    em.frame.connect(b)
+    em.frame.connect(b)
+    em.emit(FrameChanged(1.0))
+    em.emit(FrameChanged(2.0))
+    assert got == ["a", "b", "b"] and len(em.frame) == 1
+    em.frame.disconnect(a)
     with pytest.raises(ValueError, match="phase"):
-        DocumentEvent("evaluated", phase="later")  # type: ignore[arg-type]
+        CurvesChanged(phase="later")  # type: ignore[arg-type]
+
+
+def test_each_kind_reaches_only_its_handlers_in_connection_order() -> None:
+    em = DocumentEvents()
+    got: list[str] = []
+    em.dirty.connect(lambda e: got.append(f"dirty {e.dirty}"))
+    em.connect(lambda e: got.append(f"any {e.kind}"))
+    em.curves.connect(lambda e: got.append(f"curves {e.avars}"))
+    em.structure.connect(lambda e: got.append("structure"))
+    em.emit(CurvesChanged(("a.rz",)))
+    em.emit(DirtyChanged(True))
+    em.emit(StructureChanged())
+    assert got == ["any evaluated", "curves ('a.rz',)", "dirty True", "any dirty",
+                   "any structure", "structure"]
+    em.disconnect_all(got.append)  # not connected: ignored
+    assert len(em) == 4

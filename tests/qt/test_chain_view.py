@@ -30,7 +30,7 @@ from recipe_editor.core.rig import (
 from recipe_editor.core.shot import Shot
 from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document
-from recipe_editor.model.events import DocumentEvent
+from recipe_editor.model.events import CurvesChanged, DirtyChanged
 from recipe_editor.qt.chain_view import ChainView
 from recipe_editor.qt.timeline import NEUTRAL_COLOR, chain_colors
 from recipe_editor.resources import EXAMPLE_SHOTS
@@ -181,8 +181,8 @@ def test_a_burst_of_events_renders_once(view, qtbot):
 def test_unrelated_events_do_not_render(view, qtbot):
     doc = view.document
     before = view.render_count
-    doc.events.emit(DocumentEvent("dirty"))
-    doc.events.emit(DocumentEvent("evaluated", avars=("not_in_rig.tx",)))
+    doc.events.emit(DirtyChanged(True))
+    doc.events.emit(CurvesChanged(avars=("not_in_rig.tx",)))
     qtbot.wait(50)
     assert view.render_count == before
 
@@ -278,7 +278,7 @@ def test_a_character_without_a_rig_shows_nothing_posed(qtbot):
 
 def test_shutdown_stops_following_the_document(view, qtbot):
     doc = view.document
-    assert len(doc.events) == 1
+    assert len(doc.events) > 0
     view.shutdown()
     assert len(doc.events) == 0
     before = view.render_count
@@ -294,7 +294,7 @@ def test_deleting_the_parent_without_shutdown_disconnects(qtbot):
     doc = _document()
     parent = QtWidgets.QWidget()
     ChainView(doc, parent)
-    assert len(doc.events) == 1
+    assert len(doc.events) > 0
     parent.deleteLater()
     qtbot.waitUntil(lambda: len(doc.events) == 0)
     doc.set_frame(9.0)
@@ -332,7 +332,7 @@ EXAMPLES = sorted(p.name for p in EXAMPLE_SHOTS.glob("*.json"))
 
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_every_bundled_example_poses_its_rig(qtbot, name):
-    from recipe_editor.qt.main_window import load_document
+    from recipe_editor.model.files import load_document
 
     doc = load_document(EXAMPLE_SHOTS / name)
     assert doc.rig is not None

@@ -26,7 +26,8 @@ CHILD = textwrap.dedent(
     import sys
     from recipe_editor.model.recovery import RecoveryStore
     from recipe_editor.qt.app import get_app
-    from recipe_editor.qt.main_window import MainWindow, load_document
+    from recipe_editor.model.files import load_document
+    from recipe_editor.qt.main_window import MainWindow
 
     app = get_app()
     window = MainWindow(load_document(None, None), recovery=RecoveryStore())

@@ -46,7 +46,7 @@ def test_mid_drag_the_curves_markers_and_status_bar_follow(window, qtbot):
         want = evaluate(doc.curve(avar), times)
         np.testing.assert_allclose(values, want, rtol=1e-10, atol=1e-10)
     source = doc.curve(SOURCE)
-    mx, my = editor._knots[SOURCE].getData()
+    mx, my = editor.knot_items()[SOURCE].getData()
     np.testing.assert_array_equal(mx, source.times)
     np.testing.assert_array_equal(my, source.values)
     # The status bar catches up within a few event-loop turns, not on every move.
