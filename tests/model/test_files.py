@@ -1,0 +1,39 @@
+"""File policy without a window: what of a document is saved, and where it went."""
+
+from __future__ import annotations
+
+from recipe_editor.io.recipe_json import load_recipe
+from recipe_editor.io.shots import load_shot
+from recipe_editor.model.files import SavedFiles, load_document, recipe_for_shot
+from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT
+
+
+def test_the_document_is_saved_once_both_shot_and_recipe_are(tmp_path) -> None:
+    doc = load_document(DEFAULT_SHOT)
+    files = SavedFiles(doc)
+    assert not files.modified
+    knot = doc.curve("root.rz").knots[3]
+    doc.move_knot("root.rz", 3, knot.time, knot.value + 5.0)
+    doc.set_target(0, 0, scale=0.5)
+    assert files.modified and files.unsaved_parts() == ["the recipe", "the shot's source curves"]
+    files.save_recipe(tmp_path / "r.json")
+    assert files.modified and doc.dirty and files.unsaved_parts() == ["the shot's source curves"]
+    files.save_shot(tmp_path / "s.json")
+    assert not files.modified and not doc.dirty
+    assert doc.shot_path == str(tmp_path / "s.json")
+    # The saved shot names its recipe, so it opens with it.
+    assert recipe_for_shot(load_shot(tmp_path / "s.json"), tmp_path / "s.json") == \
+        tmp_path / "r.json"
+    assert load_recipe(tmp_path / "r.json") == doc.recipe
+
+
+def test_opening_a_shot_brings_the_recipe_it_names_and_counts_as_saved(tmp_path) -> None:
+    doc = load_document(DEFAULT_SHOT)
+    files = SavedFiles(doc)
+    doc.set_target(0, 0, scale=0.5)
+    files.save_shot(tmp_path / "copy.json")
+    assert files.recipe_modified
+    assert files.open_shot(tmp_path / "copy.json") is None
+    assert doc.recipe == load_recipe(DEFAULT_RECIPE) and not files.modified
+    files.forget()
+    assert files.modified
