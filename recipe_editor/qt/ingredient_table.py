@@ -1,36 +1,51 @@
 """The ingredient table: every ingredient with its source and filter, and its targets below.
 
-An ingredient is a header row (name, source avar, filter on/off, type and
-cutoff); each target is a child row with scale, offset and shift, the fit extraction
-recorded, and the target's value at the current frame.
+A ``QTreeView`` over :class:`~recipe_editor.qt.ingredient_model.RecipeModel`.  An
+ingredient row carries a persistent editor (name, source avar, filter on/off, type and
+cutoff); a target row is painted by the view from the model (scale, offset, shift, the
+fit extraction recorded, the value at the current frame), and its numbers are edited in
+a spin box the delegate opens on click, wheel, F2 or typing.
 
-Only one target row at a time carries real spin boxes (the current row, or the
-row last clicked, wheeled or asked for with ``spinner``); every other row shows
-its numbers as plain right-aligned text, so a repaint of the table does not
-paint dozens of idle spin boxes.  Clicking such a cell or turning the wheel over
-it opens that row's spin boxes and hands them the click or the wheel.
+Rows select like a Channel Box: Shift/Ctrl+click select several targets, and a change to
+one of their numbers changes them all, typed as a value (every row gets it), as a
+relative change (``+=2``, ``-=1``, ``*1.1``, ``/2``: each row from its own value) or
+spun (every row moves by the same step).  "Distribute" fills a field down the selected
+targets between the first and the last (linearly or eased) and "Reverse" flips it.
 
-Every spinner change goes to the document inside a ``begin_spin`` session, so
-the curves and the 3D view follow while the spinner spins and the whole spin
-(or typing session) is one undo step; the session ends when editing finishes
-(Return or focus out).  The table refreshes itself from document events with
-its widgets' signals blocked, so a refresh never echoes back as an edit.
+Every change goes to the document inside a ``begin_spin`` session, so the curves and
+the 3D view follow while the spinner spins and the whole spin (or typing session) is
+one undo step; the session ends when editing finishes (Return or focus out).
 """
 
 from __future__ import annotations
 
+import math
+import operator
+import re
 from collections.abc import Callable
 from typing import Any
 
-from PySide6.QtCore import QEvent, QPoint, QRect, QSize, Qt, QTimer, Signal
+from PySide6.QtCore import (
+    QAbstractItemModel,
+    QEvent,
+    QItemSelectionModel,
+    QModelIndex,
+    QObject,
+    QPersistentModelIndex,
+    QPoint,
+    QRect,
+    QSize,
+    Qt,
+    Signal,
+)
 from PySide6.QtGui import (
     QAction,
     QColor,
     QFontMetrics,
     QKeyEvent,
-    QMouseEvent,
     QPalette,
     QResizeEvent,
+    QValidator,
     QWheelEvent,
 )
 from PySide6.QtWidgets import (
@@ -47,33 +62,62 @@ from PySide6.QtWidgets import (
     QPushButton,
     QSizePolicy,
     QStyle,
-    QTreeWidget,
-    QTreeWidgetItem,
+    QStyledItemDelegate,
+    QStyleOptionViewItem,
+    QTreeView,
     QVBoxLayout,
     QWidget,
 )
 
 from recipe_editor.core import limits
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
-from recipe_editor.model.document import Document
-from recipe_editor.model.events import CurvesChanged
+from recipe_editor.model.document import Document, Spin
 from recipe_editor.qt import theme
+from recipe_editor.qt.ingredient_model import (
+    COL_AVAR,
+    COL_FIT,
+    COL_OFFSET,
+    COL_SCALE,
+    COL_SHIFT,
+    COL_VALUE,
+    COLUMN_FIELDS,
+    COLUMNS,
+    FIELD_COLUMNS,
+    FIELD_FORMAT,
+    FIELDS,
+    ROW_ROLE,
+    RecipeModel,
+)
 from recipe_editor.qt.spinner import Spinner
 
-COLUMNS = ("Avar", "Scale", "Offset", "Shift", "Fit r²", "Value")
-COL_AVAR, COL_SCALE, COL_OFFSET, COL_SHIFT, COL_FIT, COL_VALUE = range(len(COLUMNS))
-#: Spinner settings per target field: (minimum, maximum, single step, decimals, suffix); the
-#: range is what a recipe file holds, so a loaded or extracted value is never clamped.
-FIELD_SPIN = {
-    "scale": (limits.SCALE.low, limits.SCALE.high, 0.05, 3, ""),
-    "offset": (limits.OFFSET.low, limits.OFFSET.high, 0.5, 3, ""),
-    "shift": (limits.SHIFT.low, limits.SHIFT.high, 0.25, 2, " f"),
-}
-_ROLE = Qt.ItemDataRole.UserRole
-_FIELD_COLUMNS = (("scale", COL_SCALE), ("offset", COL_OFFSET), ("shift", COL_SHIFT))
-_RIGHT = Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter
+__all__ = [
+    "COLUMNS",
+    "COL_AVAR",
+    "COL_FIT",
+    "COL_OFFSET",
+    "COL_SCALE",
+    "COL_SHIFT",
+    "COL_VALUE",
+    "FieldSpinner",
+    "IngredientTable",
+    "Spinner",
+    "field_range",
+]
+
 _SPACE = " "
 _FILTER_TYPES = (("highpass", "high-pass"), ("lowpass", "low-pass"))
+_OPS: dict[str, Callable[[float, float], float]] = {
+    "+=": operator.add, "-=": operator.sub, "*=": operator.mul, "/=": operator.truediv,
+    "*": operator.mul, "/": operator.truediv, "+": operator.add}
+_EXPR = re.compile(r"^\s*(\+=|-=|\*=|/=|\*|/)\s*([-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)\s*$")
+_PARTIAL = re.compile(r"^\s*(\+=?|-=?|\*=?|/=?)?\s*[-+]?\d*\.?\d*([eE][-+]?\d*)?\s*$")
+
+
+def field_range(field: str) -> tuple[float, float]:
+    """The range a recipe file allows for a target ``field`` (what the spin boxes hold, so
+    a loaded or extracted value is never clamped)."""
+    rng = {"scale": limits.SCALE, "offset": limits.OFFSET, "shift": limits.SHIFT}[field]
+    return float(rng.low), float(rng.high)
 
 
 def _see_through(widget: QWidget) -> None:
@@ -81,23 +125,6 @@ def _see_through(widget: QWidget) -> None:
     pal = widget.palette()
     pal.setColor(QPalette.ColorRole.Base, QColor(0, 0, 0, 0))
     widget.setPalette(pal)
-
-
-def _spinner(field: str, parent: QWidget) -> Spinner:
-    lo, hi, step, decimals, suffix = FIELD_SPIN[field]
-    box = Spinner(parent)
-    box.setObjectName(f"{field}Spin")
-    box.setRange(lo, hi)
-    box.setSingleStep(step)
-    box.setDecimals(decimals)
-    box.setSuffix(suffix)
-    box.setAccelerated(True)
-    box.setFocusPolicy(Qt.FocusPolicy.WheelFocus)
-    box.setButtonSymbols(QDoubleSpinBox.ButtonSymbols.UpDownArrows)
-    box.setFrame(False)
-    box.setAlignment(Qt.AlignmentFlag.AlignRight)
-    _see_through(box)
-    return box
 
 
 def _set_blocked(widget: Any, setter: Callable[[Any], Any], value: Any) -> None:
@@ -109,9 +136,92 @@ def _set_blocked(widget: Any, setter: Callable[[Any], Any], value: Any) -> None:
         widget.blockSignals(was)
 
 
+class FieldSpinner(Spinner):
+    """A target field's spin box: a number, or a relative change typed Channel-Box style
+    (``+=2``, ``-=1``, ``*1.1``, ``/2``) applied to the value it started from."""
+
+    def __init__(self, field: str, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        step, decimals, suffix = FIELD_FORMAT[field]
+        self.field = field
+        self.setObjectName(f"{field}Spin")
+        self.setRange(*field_range(field))
+        self.setSingleStep(step)
+        self.setDecimals(decimals)
+        self.setSuffix(suffix)
+        self.setAccelerated(True)
+        self.setFocusPolicy(Qt.FocusPolicy.WheelFocus)
+        self.setButtonSymbols(QDoubleSpinBox.ButtonSymbols.UpDownArrows)
+        self.setFrame(False)
+        self.setAlignment(Qt.AlignmentFlag.AlignRight)
+        _see_through(self)
+        #: The value editing started from (relative changes apply to it).
+        self.base = 0.0
+        #: ``(op, operand)`` of the relative change typed last, else None.
+        self.expression: tuple[Callable[[float, float], float], float] | None = None
+        #: True when the last change was a step (arrow keys, buttons, wheel).
+        self.stepped = False
+
+    def start(self, value: float) -> None:
+        """Show ``value`` (no change signal) and remember it as the base."""
+        self.base = value
+        self.expression = None
+        _set_blocked(self, self.setValue, value)
+
+    def stepBy(self, steps: int) -> None:
+        self.stepped = True
+        self.expression = None
+        super().stepBy(steps)
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:
+        if event.text() and event.text().isprintable():
+            self.stepped = False
+        super().keyPressEvent(event)
+
+    def _bare(self, text: str) -> str:
+        suffix = self.suffix()
+        text = text.strip()
+        if suffix.strip() and text.endswith(suffix.strip()):
+            text = text[: -len(suffix.strip())]
+        return text.strip()
+
+    def validate(self, text: str, pos: int) -> object:
+        bare = self._bare(text)
+        if _EXPR.match(bare):
+            return QValidator.State.Acceptable, text, pos
+        if bare.startswith(("+=", "-=", "*", "/")) and _PARTIAL.match(bare):
+            return QValidator.State.Intermediate, text, pos
+        return super().validate(text, pos)
+
+    def valueFromText(self, text: str) -> float:
+        m = _EXPR.match(self._bare(text))
+        if m is None:
+            self.expression = None
+            return super().valueFromText(text)
+        op, operand = _OPS[m.group(1)], float(m.group(2))
+        self.expression = (op, operand)
+        self.stepped = False
+        value = op(self.base, operand) if operand or op is not operator.truediv else self.base
+        return min(max(value, self.minimum()), self.maximum())
+
+    def change(self) -> Callable[[float], float]:
+        """How every selected row's value changes, from its own value at the start: the
+        relative change typed, the step taken, or the value typed."""
+        value = self.value()
+        if self.expression is not None:
+            op, operand = self.expression
+            if op is operator.truediv and operand == 0:
+                return lambda old: old
+            return lambda old: op(old, operand)
+        if self.stepped:
+            delta = value - self.base
+            return lambda old: old + delta
+        return lambda old: value
+
+
 def _spin_text_margin(widget: QWidget) -> int:
     """Pixels between a cell's right edge and the text of a spin box filling that cell."""
-    box = _spinner("scale", widget)
+    box = FieldSpinner("scale", widget)
     box.hide()
     box.ensurePolished()
     size = QSize(100, 22)
@@ -125,7 +235,7 @@ def _spin_text_margin(widget: QWidget) -> int:
     return max(0, size.width() - (edit.x() + edit.width())) + 5
 
 
-class _IngredientHeader(QWidget):
+class IngredientHeader(QWidget):
     """The widgets of one ingredient row: name, source, filter switch, type and cutoff."""
 
     def __init__(self, parent: QWidget) -> None:
@@ -139,7 +249,7 @@ class _IngredientHeader(QWidget):
         self.name.setFrame(False)
         self.name.setMinimumWidth(96)
         self.name.setMaximumWidth(140)
-        self.name.setToolTip("Ingredient name")
+        self.name.setToolTip("Ingredient name (edit and press Return)")
         f = self.name.font()
         f.setBold(True)
         self.name.setFont(f)
@@ -148,7 +258,8 @@ class _IngredientHeader(QWidget):
         self.source.setObjectName("sourceCombo")
         self.source.setToolTip("Source avar: the hand-animated curve this ingredient copies")
         self.source.setMinimumContentsLength(9)
-        self.source.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.source.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
         self.filter_on = QCheckBox("filter", self)
         self.filter_on.setObjectName("filterCheck")
         self.filter_on.setToolTip("Filter the source before it is copied "
@@ -160,6 +271,8 @@ class _IngredientHeader(QWidget):
         self.filter_on.setPalette(pal)
         self.filter_type = QComboBox(self)
         self.filter_type.setObjectName("filterType")
+        self.filter_type.setToolTip("High-pass keeps motion faster than the cutoff period "
+                                    "(a swim without the turns); low-pass keeps the slower")
         for key, text in _FILTER_TYPES:
             self.filter_type.addItem(text, key)
         self.cutoff = Spinner(self)
@@ -172,8 +285,13 @@ class _IngredientHeader(QWidget):
         self.cutoff.setFocusPolicy(Qt.FocusPolicy.WheelFocus)
         self.cutoff.setToolTip("Cutoff period in frames")
         _see_through(self.cutoff)
+        self.warning = QLabel("⚠", self)
+        self.warning.setObjectName("cutoffWarning")
+        self.warning.setStyleSheet("color: #e0b050; font-weight: bold;")
+        self.warning.hide()
         arrow = QLabel("←", self)
         arrow.setStyleSheet(f"color: {theme.DIM_TEXT.name()};")
+        arrow.setToolTip("driven by the source avar")
         lay.addWidget(self.name)
         lay.addWidget(arrow)
         lay.addWidget(self.source, 1)
@@ -181,7 +299,104 @@ class _IngredientHeader(QWidget):
         lay.addWidget(self.filter_on)
         lay.addWidget(self.filter_type)
         lay.addWidget(self.cutoff)
+        lay.addWidget(self.warning)
         lay.addStretch(0)
+
+    def show_ingredient(self, ingredient: Ingredient, avars: list[str],
+                        warning: str | None) -> None:
+        """Show ``ingredient`` (signals blocked; each setter only on a real change)."""
+        names = avars if ingredient.source in avars else [*avars, ingredient.source]
+        if [self.source.itemText(k) for k in range(self.source.count())] != names:
+            _set_blocked(self.source, lambda n: (self.source.clear(), self.source.addItems(n)),
+                         names)
+        if not self.name.hasFocus() and self.name.text() != ingredient.name:
+            _set_blocked(self.name, self.name.setText, ingredient.name)
+        if self.source.currentText() != ingredient.source:
+            _set_blocked(self.source, self.source.setCurrentText, ingredient.source)
+        flt = ingredient.filter
+        if self.filter_on.isChecked() != (flt is not None):
+            _set_blocked(self.filter_on, self.filter_on.setChecked, flt is not None)
+        if flt is not None:
+            k = [key for key, _ in _FILTER_TYPES].index(flt.type)
+            if self.filter_type.currentIndex() != k:
+                _set_blocked(self.filter_type, self.filter_type.setCurrentIndex, k)
+            if self.cutoff.value() != flt.cutoff_period:
+                _set_blocked(self.cutoff, self.cutoff.setValue, flt.cutoff_period)
+        elif self.cutoff.value() <= self.cutoff.minimum():
+            _set_blocked(self.cutoff, self.cutoff.setValue, 48.0)
+        self.filter_type.setEnabled(flt is not None)
+        self.cutoff.setEnabled(flt is not None)
+        self.warning.setVisible(warning is not None)
+        self.warning.setToolTip(warning or "")
+
+
+class _Delegate(QStyledItemDelegate):
+    """Editors for the table: a persistent header per ingredient row, a spin box per field."""
+
+    def __init__(self, table: IngredientTable) -> None:
+        super().__init__(table)
+        self.table = table
+
+    def createEditor(self, parent: QWidget, option: QStyleOptionViewItem,
+                     index: QModelIndex | QPersistentModelIndex) -> QWidget:
+        i, j = index.data(ROW_ROLE)
+        if j < 0:
+            header = IngredientHeader(parent)
+            self.table._connect_header(header, QPersistentModelIndex(index))
+            return header
+        field = COLUMN_FIELDS[index.column()]
+        box = FieldSpinner(field, parent)
+        tgt = self.table.model.recipe.ingredients[i].targets[j]
+        box.setToolTip(f"{tgt.avar} {field}: type a value, +=2 or *1.1; spin or wheel")
+        box.start(float(getattr(tgt, field)))
+        box.valueChanged.connect(lambda _=0.0, b=box: self.table._field_changed(b))
+        box.editingFinished.connect(lambda b=box: self.table._field_finished(b))
+        box.installEventFilter(self.table)
+        self.table._opened(box, QPersistentModelIndex(index))
+        return box
+
+    def setEditorData(self, editor: QWidget, index: QModelIndex | QPersistentModelIndex) -> None:
+        i, j = index.data(ROW_ROLE)
+        recipe = self.table.model.recipe
+        if i >= len(recipe.ingredients):
+            return
+        if isinstance(editor, IngredientHeader):
+            editor.show_ingredient(recipe.ingredients[i], list(self.table.document.avar_names()),
+                                   self.table.model.warning(i))
+        elif isinstance(editor, FieldSpinner) and j < len(recipe.ingredients[i].targets):
+            value = float(getattr(recipe.ingredients[i].targets[j], editor.field))
+            # A box being edited keeps what is typed (its own edits come back here).
+            if self.table._spin is None and editor.value() != value:
+                editor.start(value)
+
+    def setModelData(self, editor: QWidget, model: QAbstractItemModel,
+                     index: QModelIndex | QPersistentModelIndex) -> None:
+        # Edits reach the document as they happen (see IngredientTable._field_changed).
+        return
+
+    def updateEditorGeometry(self, editor: QWidget, option: QStyleOptionViewItem,
+                             index: QModelIndex | QPersistentModelIndex) -> None:
+        editor.setGeometry(option.rect)
+
+    def destroyEditor(self, editor: QWidget, index: QModelIndex | QPersistentModelIndex) -> None:
+        self.table._closing(editor)
+        super().destroyEditor(editor, index)
+
+
+class _TreeView(QTreeView):
+    """The table's view: a wheel over a number spins it without clicking first."""
+
+    def __init__(self, table: IngredientTable) -> None:
+        super().__init__(table)
+        self._table = table
+
+    def wheelEvent(self, event: QWheelEvent) -> None:
+        if not self._table._wheel(event):
+            super().wheelEvent(event)
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:
+        if not self._table._type_into_row(event):
+            super().keyPressEvent(event)
 
 
 class IngredientTable(QWidget):
@@ -189,43 +404,47 @@ class IngredientTable(QWidget):
 
     #: The selected ingredient changed: its index, or -1 for none.
     ingredientSelected = Signal(int)
+    #: The selected target avars changed (the curve editor highlights them).
+    targetsSelected = Signal(list)
     #: A message for the status bar (an edit the document refused).
     message = Signal(str)
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.document = document
-        self._spin: Any = None
+        self._spin: Spin | None = None
         self._spin_widget: QWidget | None = None
-        self._headers: list[_IngredientHeader] = []
-        self._rows: list[list[QTreeWidgetItem]] = []
-        self._open: tuple[int, int] | None = None
-        self._open_boxes: dict[str, Spinner] = {}
-        self._top: list[QTreeWidgetItem] = []
+        self._spin_bases: dict[tuple[int, int], float] = {}
+        self._editor: FieldSpinner | None = None
+        self._editor_index: QPersistentModelIndex | None = None
         self._busy = 0
         self._selected_ingredient = -1
-        self._shown_recipe: Any = None
 
-        self.tree = QTreeWidget(self)
+        self.tree = _TreeView(self)
         self.tree.setObjectName("ingredientTree")
-        self.tree.setColumnCount(len(COLUMNS))
-        self.tree.setHeaderLabels(list(COLUMNS))
+        # Plain text cells end where the spin box text would (no jump when a cell opens).
+        pad = _spin_text_margin(self.tree) - self.tree.style().pixelMetric(
+            QStyle.PixelMetric.PM_FocusFrameHMargin, None, self.tree) - 1
+        space = max(0.5, QFontMetrics(self.tree.font()).horizontalAdvance(_SPACE * 16) / 16)
+        self.model = RecipeModel(document, _SPACE * max(0, round(pad / space)))
+        self.tree.setModel(self.model)
+        self.delegate = _Delegate(self)
+        self.tree.setItemDelegate(self.delegate)
         self.tree.setRootIsDecorated(True)
         self.tree.setAlternatingRowColors(True)
         self.tree.setUniformRowHeights(False)
         self.tree.setIndentation(14)
-        self.tree.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
+        self.tree.setSelectionMode(QAbstractItemView.SelectionMode.ExtendedSelection)
+        self.tree.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
+        self.tree.setEditTriggers(QAbstractItemView.EditTrigger.SelectedClicked
+                                  | QAbstractItemView.EditTrigger.EditKeyPressed)
         self.tree.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+        self.tree.setToolTip("Shift/Ctrl+click several targets, then change one number to "
+                             "change them all (+=2 or *1.1 for relative changes)")
         self.tree.customContextMenuRequested.connect(self._context_menu)
-        self.tree.currentItemChanged.connect(self._on_current_item)
-        self.tree.installEventFilter(self)
+        self.tree.selectionModel().currentChanged.connect(lambda *_: self._emit_selection())
+        self.tree.selectionModel().selectionChanged.connect(lambda *_: self._emit_selection())
         self.tree.viewport().installEventFilter(self)
-        # Plain text cells end where the spin box text would (no jump when a row opens); a
-        # trailing pad keeps their painting in C++, a Python delegate cost ~0.4 ms a repaint.
-        pad = _spin_text_margin(self.tree) - self.tree.style().pixelMetric(
-            QStyle.PixelMetric.PM_FocusFrameHMargin, None, self.tree) - 1
-        space = max(0.5, QFontMetrics(self.tree.font()).horizontalAdvance(_SPACE * 16) / 16)
-        self._pad = _SPACE * max(0, round(pad / space))
         header = self.tree.header()
         header.setStretchLastSection(False)
         header.setSectionResizeMode(COL_AVAR, QHeaderView.ResizeMode.Stretch)
@@ -234,15 +453,24 @@ class IngredientTable(QWidget):
             header.setSectionResizeMode(col, QHeaderView.ResizeMode.Interactive)
             self.tree.setColumnWidth(col, width)
         header.setDefaultAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.model.rowsInserted.connect(self._rows_inserted)
+        self.model.modelReset.connect(self._open_headers)
+        self.model.dataChanged.connect(self._data_changed)
 
         self.add_ingredient_button = QPushButton("+ Ingredient", self)
         self.add_ingredient_button.setToolTip("Add an ingredient (a source and its targets)")
         self.remove_ingredient_button = QPushButton("− Ingredient", self)
+        self.remove_ingredient_button.setToolTip("Remove the selected ingredient")
         self.add_target_button = QPushButton("+ Target", self)
         self.add_target_button.setToolTip("Add a target avar to the selected ingredient")
         self.remove_target_button = QPushButton("− Target", self)
+        self.remove_target_button.setToolTip("Remove the selected target")
+        self.chain_button = QPushButton("Chain ▾", self)
+        self.chain_button.setObjectName("chainButton")
+        self.chain_button.setToolTip("Distribute or reverse a field down the selected targets")
+        self.chain_button.setMenu(self._chain_menu(self))
         for b in (self.add_ingredient_button, self.remove_ingredient_button,
-                  self.add_target_button, self.remove_target_button):
+                  self.add_target_button, self.remove_target_button, self.chain_button):
             b.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Fixed)
             b.setFocusPolicy(Qt.FocusPolicy.NoFocus)
         self.add_ingredient_button.clicked.connect(self.add_ingredient)
@@ -256,7 +484,7 @@ class IngredientTable(QWidget):
         for b in (self.add_ingredient_button, self.remove_ingredient_button):
             buttons.addWidget(b)
         buttons.addStretch(1)
-        for b in (self.add_target_button, self.remove_target_button):
+        for b in (self.chain_button, self.add_target_button, self.remove_target_button):
             buttons.addWidget(b)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(2, 2, 2, 2)
@@ -268,61 +496,108 @@ class IngredientTable(QWidget):
         self.remove_action = QAction("Remove", self)
         self.remove_action.triggered.connect(self._remove_current)
 
-        self._rebuild_timer = QTimer(self)
-        self._rebuild_timer.setSingleShot(True)
-        self._rebuild_timer.setInterval(0)
-        self._rebuild_timer.timeout.connect(self._rebuild)
-
-        self._pending_values: set[str] = set()
-        self._values_timer = QTimer(self)
-        self._values_timer.setSingleShot(True)
-        self._values_timer.setInterval(0)
-        self._values_timer.timeout.connect(self._flush_values)
-
-        subscription = document.events.subscribe(
-            curves=self._on_curves, structure=self._on_structure,
-            frame=lambda _: self._refresh_values(), document=self._on_structure)
-        self.destroyed.connect(subscription.disconnect)
-        self._rebuild()
-        if self._top:
+        self.destroyed.connect(lambda *_, m=self.model: m.detach())
+        self._open_headers()
+        if self.model.rowCount():
             self.select(0)
 
     # ----------------------------------------------------------------- public
+    def index(self, ingredient: int, target: int = -1, column: int = 0) -> QModelIndex:
+        """The model index of a row's cell (an ingredient row when ``target`` is -1)."""
+        if target < 0:
+            return self.model.index(ingredient, column)
+        return self.model.target_index(ingredient, target, column)
+
+    def cell_rect(self, ingredient: int, target: int, column: int) -> QRect:
+        """Viewport rectangle of a cell (what a real click needs)."""
+        return self.tree.visualRect(self.index(ingredient, target, column))
+
+    def target_count(self, ingredient: int) -> int:
+        """Rows shown under ingredient ``ingredient``."""
+        return self.model.rowCount(self.index(ingredient))
+
+    def ingredient_count(self) -> int:
+        """Ingredient rows shown."""
+        return self.model.rowCount()
+
     def selected(self) -> tuple[int, int]:
         """``(ingredient, target)`` of the current row; target is -1 on an ingredient row,
         both are -1 with nothing selected."""
-        item = self.tree.currentItem()
-        if item is None:
-            return -1, -1
-        i, j = item.data(0, _ROLE)
-        return int(i), int(j)
+        return self.model.row_of(self.tree.currentIndex())
+
+    def selected_targets(self) -> list[tuple[int, int]]:
+        """Every selected target row, in table order (the current one when none is)."""
+        rows = sorted({self.model.row_of(ix) for ix in self.tree.selectionModel().selectedRows()})
+        rows = [r for r in rows if r[1] >= 0]
+        if not rows and self.selected()[1] >= 0:
+            rows = [self.selected()]
+        return rows
 
     def select(self, ingredient: int, target: int = -1) -> None:
-        """Make ``(ingredient, target)`` the current row (out of range: no change)."""
-        if not 0 <= ingredient < len(self._top):
-            return
-        if target >= 0 and target < len(self._rows[ingredient]):
-            self.tree.setCurrentItem(self._rows[ingredient][target])
-        else:
-            self.tree.setCurrentItem(self._top[ingredient])
+        """Make ``(ingredient, target)`` the current, only selected row (out of range: no
+        change)."""
+        index = self.index(ingredient, target)
+        if not index.isValid():
+            if target >= 0:
+                index = self.index(ingredient)
+            if not index.isValid():
+                return
+        flags = (QItemSelectionModel.SelectionFlag.ClearAndSelect
+                 | QItemSelectionModel.SelectionFlag.Rows)
+        self.tree.selectionModel().setCurrentIndex(index, flags)
 
-    def spinner(self, ingredient: int, target: int, field: str) -> Spinner:
-        """The spin box editing ``field`` (``"scale"``, ``"offset"`` or ``"shift"``) of a target;
-        opens that row's spin boxes (closing another row's) if they are not open."""
-        self._open_row(ingredient, target)
-        return self._open_boxes[field]
+    def select_targets(self, rows: list[tuple[int, int]]) -> None:
+        """Select exactly these target rows (the first becomes current)."""
+        sel = self.tree.selectionModel()
+        sel.clearSelection()
+        rows_flag = QItemSelectionModel.SelectionFlag.Rows
+        for n, (i, j) in enumerate(rows):
+            index = self.index(i, j)
+            if n == 0:
+                sel.setCurrentIndex(index, QItemSelectionModel.SelectionFlag.Select | rows_flag)
+            else:
+                sel.select(index, QItemSelectionModel.SelectionFlag.Select | rows_flag)
 
-    def header_widgets(self, ingredient: int) -> _IngredientHeader:
+    def spinner(self, ingredient: int, target: int, field: str) -> FieldSpinner:
+        """The spin box editing ``field`` (``"scale"``, ``"offset"`` or ``"shift"``) of a
+        target, opened on that cell (closing another cell's) if it is not open."""
+        index = self.index(ingredient, target, FIELD_COLUMNS[field])
+        if self._editor_index is None or QModelIndex(self._editor_index) != index:
+            self._close_editor()
+            if (ingredient, target) in self.selected_targets():
+                # Keep a multi-row selection: only the current cell moves.
+                self.tree.selectionModel().setCurrentIndex(
+                    index, QItemSelectionModel.SelectionFlag.NoUpdate)
+            else:
+                self.select(ingredient, target)
+                self.tree.selectionModel().setCurrentIndex(
+                    index, QItemSelectionModel.SelectionFlag.NoUpdate)
+            self.tree.edit(index)
+        assert self._editor is not None
+        return self._editor
+
+    def open_spinner(self) -> FieldSpinner | None:
+        """The field spin box open now, if any."""
+        return self._editor
+
+    def header_widgets(self, ingredient: int) -> IngredientHeader:
         """The name / source / filter widgets of an ingredient row."""
-        return self._headers[ingredient]
+        widget = self.tree.indexWidget(self.index(ingredient))
+        assert isinstance(widget, IngredientHeader)
+        return widget
 
     def value_text(self, ingredient: int, target: int) -> str:
         """The "Value" cell of a target row (its value at the current frame)."""
-        return self._rows[ingredient][target].text(COL_VALUE)
+        return str(self.index(ingredient, target, COL_VALUE).data())
+
+    def cell_text(self, ingredient: int, target: int, column: int) -> str:
+        """What a target cell shows (numbers end in the padding that lines them up)."""
+        return str(self.index(ingredient, target, column).data() or "")
 
     def commit_pending(self) -> None:
         """End the open spinner session, if any, as one undo step."""
         spin, self._spin, self._spin_widget = self._spin, None, None
+        self._spin_bases = {}
         if spin is not None and spin.active:
             spin.finish()
 
@@ -339,7 +614,6 @@ class IngredientTable(QWidget):
             return None
         index = self._guard(lambda: doc.add_ingredient(Ingredient(f"ingredient{n}", sources[0])))
         if index is not None:
-            self._rebuild()
             self.select(index)
         return index
 
@@ -373,139 +647,123 @@ class IngredientTable(QWidget):
             return
         self._guard(lambda: self.document.remove_target(i, j))
 
-    # ---------------------------------------------------------------- building
-    def _rebuild(self) -> None:
-        """Recreate every row from the document (structure changed)."""
-        self._rebuild_timer.stop()
-        self.commit_pending()
-        doc = self.document
-        keep = self.selected()
-        self._busy += 1
-        try:
-            focus = QApplication.focusWidget()
-            if focus is not None and self.tree.isAncestorOf(focus):
-                # The focused row widget is about to go: hand focus to the tree first.
-                self.tree.setFocus(Qt.FocusReason.OtherFocusReason)
-            self.tree.clear()
-            self._headers, self._rows, self._top = [], [], []
-            self._open, self._open_boxes = None, {}
-            avars = list(doc.avar_names())
-            for i, ing in enumerate(doc.recipe.ingredients):
-                top = QTreeWidgetItem(self.tree)
-                top.setData(0, _ROLE, (i, -1))
-                top.setFirstColumnSpanned(True)
-                header = _IngredientHeader(self.tree)
-                header.source.addItems(avars if ing.source in avars else [*avars, ing.source])
-                self._connect_header(i, header)
-                self.tree.setItemWidget(top, 0, header)
-                rows = []
-                for j, tgt in enumerate(ing.targets):
-                    row = QTreeWidgetItem(top)
-                    row.setData(0, _ROLE, (i, j))
-                    row.setText(COL_AVAR, tgt.avar)
-                    row.setIcon(COL_AVAR, _dot(j, len(ing.targets)))
-                    for col in (COL_SCALE, COL_OFFSET, COL_SHIFT, COL_FIT, COL_VALUE):
-                        row.setTextAlignment(col, _RIGHT)
-                    for field, col in _FIELD_COLUMNS:
-                        row.setToolTip(col, f"{tgt.avar} {field}")
-                    rows.append(row)
-                self._top.append(top)
-                self._headers.append(header)
-                self._rows.append(rows)
-                top.setExpanded(True)
-            self._refresh_fields(range(len(self._top)))
-            self._shown_recipe = doc.recipe
-            self._refresh_values()
-        finally:
-            self._busy -= 1
-        if keep[0] >= 0:
-            self.select(min(keep[0], len(self._top) - 1), keep[1])
-        self._open_current()
+    def set_field(self, rows: list[tuple[int, int]], field: str,
+                  change: Callable[[float], float], label: str) -> bool:
+        """Change ``field`` of every target in ``rows`` by ``change(old)``: one undo step
+        named ``label``; False (and a message) when the document refuses a value."""
+        recipe = self.document.recipe
+        olds = {(i, j): float(getattr(recipe.ingredients[i].targets[j], field)) for i, j in rows}
+        return self._apply_rows(olds, field, lambda _row, old: change(old), label)
+
+    def distribute(self, field: str, *, ease: bool = False) -> bool:
+        """Keep the first and last selected targets' ``field`` and fill the ones between,
+        linearly or along an ease-in-out curve (one undo step)."""
+        rows = self.selected_targets()
+        if len(rows) < 3:
+            self.message.emit("select three or more targets to distribute between")
+            return False
+        recipe = self.document.recipe
+        first, last = (float(getattr(recipe.ingredients[i].targets[j], field))
+                       for i, j in (rows[0], rows[-1]))
+        n = len(rows) - 1
+        wanted = {}
+        for k, row in enumerate(rows):
+            u = k / n
+            if ease:
+                u = 0.5 - 0.5 * math.cos(math.pi * u)
+            wanted[row] = first + (last - first) * u
+        how = "eased" if ease else "linearly"
+        return self._set_values(wanted, field, f"Distribute {field} {how}")
+
+    def reverse(self, field: str) -> bool:
+        """Reverse ``field`` down the selected targets (one undo step)."""
+        rows = self.selected_targets()
+        if len(rows) < 2:
+            self.message.emit("select two or more targets to reverse")
+            return False
+        recipe = self.document.recipe
+        values = [float(getattr(recipe.ingredients[i].targets[j], field)) for i, j in rows]
+        return self._set_values(dict(zip(rows, values[::-1], strict=True)), field,
+                                f"Reverse {field}")
+
+    # ------------------------------------------------------------ building
+    def _open_headers(self) -> None:
+        for i in range(self.model.rowCount()):
+            self._open_header(i)
+        self.tree.expandAll()
         self._emit_selection()
 
-    def _open_row(self, i: int, j: int) -> None:
-        """Give target row ``(i, j)`` real spin boxes, taking them off the row that had them."""
-        if self._open == (i, j) or not (0 <= i < len(self._rows) and 0 <= j < len(self._rows[i])):
+    def _open_header(self, i: int) -> None:
+        index = self.model.index(i, 0)
+        self.tree.setFirstColumnSpanned(i, QModelIndex(), True)
+        if not self.tree.isPersistentEditorOpen(index):
+            self.tree.openPersistentEditor(index)
+
+    def _rows_inserted(self, parent: QModelIndex, first: int, last: int) -> None:
+        if not parent.isValid():
+            for i in range(first, last + 1):
+                self._open_header(i)
+                self.tree.expand(self.model.index(i, 0))
+        else:
+            self.tree.expand(parent)
+
+    def _data_changed(self, top: QModelIndex, bottom: QModelIndex, *_: object) -> None:
+        if top.parent().isValid():
             return
-        self._close_row()
-        tgt = self.document.recipe.ingredients[i].targets[j]
-        row = self._rows[i][j]
-        self._busy += 1
-        try:
-            for field, col in _FIELD_COLUMNS:
-                box = _spinner(field, self.tree)
-                box.setToolTip(f"{tgt.avar} {field}")
-                box.setValue(float(getattr(tgt, field)))
-                self._connect_spinner(i, j, field, box)
-                # The box paints the number itself; the text underneath would show through.
-                row.setText(col, "")
-                self.tree.setItemWidget(row, col, box)
-                self._open_boxes[field] = box
-        finally:
-            self._busy -= 1
-        self._open = (i, j)
+        for i in range(top.row(), bottom.row() + 1):
+            widget = self.tree.indexWidget(self.model.index(i, 0))
+            if isinstance(widget, IngredientHeader):
+                self.delegate.setEditorData(widget, self.model.index(i, 0))
 
-    def _close_row(self) -> None:
-        """Put the open row's spin boxes away (ending their session); it shows text again."""
-        if self._open is None:
-            return
-        i, j = self._open
-        boxes = self._open_boxes
-        self._open, self._open_boxes = None, {}
-        if self._spin_widget is not None and self._spin_widget in boxes.values():
-            self.commit_pending()
-        focus = QApplication.focusWidget()
-        if focus is not None and any(b is focus or b.isAncestorOf(focus) for b in boxes.values()):
-            self.tree.setFocus(Qt.FocusReason.OtherFocusReason)
-        row = self._rows[i][j]
-        for _, col in _FIELD_COLUMNS:
-            self.tree.removeItemWidget(row, col)
-        self._refresh_fields([i])
+    def _connect_header(self, h: IngredientHeader, index: QPersistentModelIndex) -> None:
+        def row() -> int:
+            return index.row() if index.isValid() else -1
 
-    def _open_current(self) -> None:
-        i, j = self.selected()
-        if j >= 0:
-            self._open_row(i, j)
-
-    def _cell_box(self, pos: QPoint) -> tuple[int, int, str] | None:
-        """The target row and field under a viewport position, if it is a numeric cell."""
-        item = self.tree.itemAt(pos)
-        if item is None:
-            return None
-        i, j = item.data(0, _ROLE)
-        if j < 0:
-            return None
-        col = self.tree.header().logicalIndexAt(pos.x())
-        for field, c in _FIELD_COLUMNS:
-            if c == col:
-                return int(i), int(j), field
-        return None
-
-    def _connect_header(self, i: int, h: _IngredientHeader) -> None:
-        h.name.editingFinished.connect(lambda: self._rename(i, h.name))
-        h.source.activated.connect(lambda _=0: self._set_source(i, h.source.currentText()))
-        h.filter_on.toggled.connect(lambda _=False: self._filter_edit(i, h, spin=False))
-        h.filter_type.activated.connect(lambda _=0: self._filter_edit(i, h, spin=False))
-        h.cutoff.valueChanged.connect(lambda _=0.0: self._filter_edit(i, h, spin=True))
+        h.name.editingFinished.connect(lambda: self._rename(row(), h.name))
+        h.source.activated.connect(lambda _=0: self._set_source(row(), h.source.currentText()))
+        h.filter_on.toggled.connect(lambda _=False: self._filter_edit(row(), h, spin=False))
+        h.filter_type.activated.connect(lambda _=0: self._filter_edit(row(), h, spin=False))
+        h.cutoff.valueChanged.connect(lambda _=0.0: self._filter_edit(row(), h, spin=True))
         h.cutoff.editingFinished.connect(lambda: self._end_spin(h.cutoff))
         for w in (h.name, h.source, h.filter_on, h.filter_type, h.cutoff):
             w.installEventFilter(self)
-            w.setProperty("ingredient_index", i)
+            w.setProperty("header_row", index)
 
-    def _connect_spinner(self, i: int, j: int, field: str, box: Spinner) -> None:
-        box.valueChanged.connect(lambda v: self._spin_edit(i, j, field, v, box))
-        box.editingFinished.connect(lambda: self._end_spin(box))
-        box.installEventFilter(self)
-        box.setProperty("ingredient_index", i)
-        box.setProperty("target_index", j)
+    # --------------------------------------------------------------- editors
+    def _opened(self, box: FieldSpinner, index: QPersistentModelIndex) -> None:
+        self._editor, self._editor_index = box, index
 
-    def eventFilter(self, obj: Any, event: QEvent) -> bool:
+    def _closing(self, editor: QWidget) -> None:
+        if editor is self._editor:
+            if self._spin_widget is editor:
+                self.commit_pending()
+            self._editor, self._editor_index = None, None
+
+    def _close_editor(self) -> None:
+        box = self._editor
+        if box is not None:
+            self.delegate.closeEditor.emit(box, QStyledItemDelegate.EndEditHint.NoHint)
+
+    def _edit_cell(self, i: int, j: int, field: str) -> FieldSpinner:
+        box = self.spinner(i, j, field)
+        box.setFocus(Qt.FocusReason.OtherFocusReason)
+        box.selectAll()
+        return box
+
+    def _cell_at(self, pos: QPoint) -> tuple[int, int, str] | None:
+        index = self.tree.indexAt(pos)
+        if not index.isValid() or index.column() not in COLUMN_FIELDS:
+            return None
+        i, j = self.model.row_of(index)
+        return (i, j, COLUMN_FIELDS[index.column()]) if j >= 0 else None
+
+    def eventFilter(self, obj: QObject, event: QEvent) -> bool:
+        et = event.type()
         if obj is self.tree.viewport():
-            return self._viewport_event(event)
-        if obj is self.tree and event.type() == QEvent.Type.KeyPress:
-            assert isinstance(event, QKeyEvent)
-            return self._type_into_row(event)
-        if event.type() == QEvent.Type.ShortcutOverride:
+            if et == QEvent.Type.MouseButtonPress:
+                return self._press_cell(event)
+            return False
+        if et == QEvent.Type.ShortcutOverride:
             assert isinstance(event, QKeyEvent)
             # Space toggles a checkbox or types a space here; it must not reach the window's
             # play/pause shortcut.
@@ -513,155 +771,63 @@ class IngredientTable(QWidget):
                 event.accept()
             return False
         # Clicking into a row's widget makes that row current, as clicking its text would.
-        if event.type() == QEvent.Type.FocusIn:
-            i = obj.property("ingredient_index")
-            j = obj.property("target_index")
-            if i is not None:
-                self.select(int(i), -1 if j is None else int(j))
+        if et == QEvent.Type.FocusIn:
+            row = obj.property("header_row")
+            if isinstance(row, QPersistentModelIndex) and row.isValid() and (
+                    self.tree.currentIndex().row() != row.row() or self.selected()[1] >= 0):
+                self.select(row.row())
         return False
 
-    def _viewport_event(self, event: QEvent) -> bool:
-        """A click or wheel on a numeric cell without a spin box goes to a freshly opened one."""
-        kind = event.type()
-        if kind == QEvent.Type.MouseButtonPress:
-            assert isinstance(event, QMouseEvent)
-            if event.button() != Qt.MouseButton.LeftButton:
-                return False
-            cell = self._cell_box(event.position().toPoint())
-            if cell is None:
-                return False
-            i, j, field = cell
-            self.select(i, j)
-            self._open_row(i, j)
-            box = self._open_boxes[field]
-            box.setFocus(Qt.FocusReason.MouseFocusReason)
-            box.selectAll()
-            return True
-        if kind == QEvent.Type.Wheel:
-            assert isinstance(event, QWheelEvent)
-            cell = self._cell_box(event.position().toPoint())
-            if cell is None:
-                return False
-            i, j, field = cell
-            self._open_row(i, j)
-            box = self._open_boxes[field]
-            local = box.mapFrom(self.tree.viewport(), event.position())
-            QApplication.sendEvent(box, QWheelEvent(
-                local, event.globalPosition(), event.pixelDelta(), event.angleDelta(),
-                event.buttons(), event.modifiers(), event.phase(), event.inverted()))
-            return True
-        return False
+    def _press_cell(self, event: QEvent) -> bool:
+        """A plain click on a number opens its spin box at once (modified clicks select)."""
+        from PySide6.QtGui import QMouseEvent
+
+        assert isinstance(event, QMouseEvent)
+        if event.button() != Qt.MouseButton.LeftButton:
+            return False
+        if event.modifiers() & (Qt.KeyboardModifier.ShiftModifier
+                                | Qt.KeyboardModifier.ControlModifier):
+            return False
+        cell = self._cell_at(event.position().toPoint())
+        if cell is None:
+            return False
+        i, j, field = cell
+        box = self.spinner(i, j, field)
+        box.setFocus(Qt.FocusReason.MouseFocusReason)
+        box.selectAll()
+        return True
+
+    def _wheel(self, event: QWheelEvent) -> bool:
+        cell = self._cell_at(event.position().toPoint())
+        if cell is None:
+            return False
+        i, j, field = cell
+        box = self.spinner(i, j, field)
+        local = box.mapFrom(self.tree.viewport(), event.position())
+        QApplication.sendEvent(box, QWheelEvent(
+            local, event.globalPosition(), event.pixelDelta(), event.angleDelta(),
+            event.buttons(), event.modifiers(), event.phase(), event.inverted()))
+        return True
 
     def _type_into_row(self, event: QKeyEvent) -> bool:
-        """F2, or typing a number on a target row, edits that row's current number cell."""
+        """F2, or typing a number (or +=, *) on a target row, edits its current number."""
         i, j = self.selected()
         typed = event.text()
         starts = event.key() == Qt.Key.Key_F2 or (
-            bool(typed) and typed in "0123456789.-+"
-            and not event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier)
+            bool(typed) and typed in "0123456789.-+*/"
+            and not event.modifiers() & ~(Qt.KeyboardModifier.KeypadModifier
+                                          | Qt.KeyboardModifier.ShiftModifier))
+        if event.key() == Qt.Key.Key_Delete and not event.modifiers():
+            self.remove_action.trigger()
+            return True
         if j < 0 or not starts:
             return False
-        col = self.tree.currentIndex().column()
-        field = next((f for f, c in _FIELD_COLUMNS if c == col), "scale")
-        self._open_row(i, j)
-        box = self._open_boxes[field]
-        box.setFocus(Qt.FocusReason.OtherFocusReason)
-        box.selectAll()
+        field = COLUMN_FIELDS.get(self.tree.currentIndex().column(), "scale")
+        box = self._edit_cell(i, j, field)
         if event.key() != Qt.Key.Key_F2:
             QApplication.sendEvent(box, QKeyEvent(event.type(), event.key(), event.modifiers(),
                                                   typed))
         return True
-
-    # ------------------------------------------------------------- refreshing
-    def _refresh_fields(self, ingredients: Any) -> None:
-        recipe = self.document.recipe
-        for i in ingredients:
-            if not 0 <= i < len(self._headers) or i >= len(recipe.ingredients):
-                continue
-            ing = recipe.ingredients[i]
-            h = self._headers[i]
-            # Each setter only on a real change: a same-value setText still repaints.
-            if not h.name.hasFocus() and h.name.text() != ing.name:
-                _set_blocked(h.name, h.name.setText, ing.name)
-            if h.source.currentText() != ing.source:
-                _set_blocked(h.source, h.source.setCurrentText, ing.source)
-            if h.filter_on.isChecked() != (ing.filter is not None):
-                _set_blocked(h.filter_on, h.filter_on.setChecked, ing.filter is not None)
-            if ing.filter is not None:
-                k = [key for key, _ in _FILTER_TYPES].index(ing.filter.type)
-                if h.filter_type.currentIndex() != k:
-                    _set_blocked(h.filter_type, h.filter_type.setCurrentIndex, k)
-                if h.cutoff.value() != ing.filter.cutoff_period:
-                    _set_blocked(h.cutoff, h.cutoff.setValue, ing.filter.cutoff_period)
-            elif h.cutoff.value() <= h.cutoff.minimum():
-                _set_blocked(h.cutoff, h.cutoff.setValue, 48.0)
-            h.filter_type.setEnabled(ing.filter is not None)
-            h.cutoff.setEnabled(ing.filter is not None)
-            for j, tgt in enumerate(ing.targets):
-                if j >= len(self._rows[i]):
-                    break
-                row = self._rows[i][j]
-                for field, col in _FIELD_COLUMNS:
-                    value = float(getattr(tgt, field))
-                    if self._open == (i, j):
-                        box = self._open_boxes[field]
-                        if box.value() != value:
-                            _set_blocked(box, box.setValue, value)
-                    else:
-                        text = _field_text(field, value) + self._pad
-                        if row.text(col) != text:
-                            row.setText(col, text)
-                fit = "—" if tgt.fit is None else f"{tgt.fit.r2:.3f}"
-                if row.text(COL_FIT) != fit:
-                    row.setText(COL_FIT, fit)
-                    if tgt.fit is not None:
-                        row.setToolTip(COL_FIT, f"r² {tgt.fit.r2:.4f}, rms {tgt.fit.rms:.4g}")
-
-    def _refresh_values(self, avars: set[str] | None = None) -> None:
-        """The "Value" column: each target at the current frame (only ``avars`` if given)."""
-        doc = self.document
-        cells = [(row, row.text(COL_AVAR)) for rows in self._rows for row in rows]
-        if avars is not None:
-            cells = [c for c in cells if c[1] in avars]
-        if not cells:
-            return
-        values = doc.display_sample([a for _, a in cells], [float(doc.frame)])[:, 0]
-        for (row, _), v in zip(cells, values, strict=True):
-            text = f"{v:.2f}"
-            if row.text(COL_VALUE) != text:
-                row.setText(COL_VALUE, text)
-
-    def _flush_values(self) -> None:
-        pending, self._pending_values = self._pending_values, set()
-        self._refresh_values(pending)
-        # Painted now, off the next input event's repaint: only the "Value" column changed.
-        vp = self.tree.viewport()
-        header = self.tree.header()
-        x = header.sectionViewportPosition(COL_VALUE)
-        vp.repaint(QRect(x, 0, header.sectionSize(COL_VALUE), vp.height()))
-
-    def _on_structure(self, *_: object) -> None:
-        if self._busy:
-            # A widget of this table caused it: rebuild after its signal handler returns.
-            self._rebuild_timer.start()
-        else:
-            self._rebuild()
-
-    def _on_curves(self, event: CurvesChanged) -> None:
-        if self._rebuild_timer.isActive():
-            return
-        recipe = self.document.recipe
-        if recipe is not self._shown_recipe:
-            # Only a recipe edit (or its undo) changes what the row widgets show; a knot
-            # drag keeps the very same recipe object.
-            self._refresh_fields(range(len(self._headers)))
-            self._shown_recipe = recipe
-        if event.phase == "changing":
-            # Mid-drag the values trail by one event-loop turn: off the repaint's hot path.
-            self._pending_values |= set(event.avars)
-            self._values_timer.start()
-        else:
-            self._refresh_values(set(event.avars))
 
     # ------------------------------------------------------------------ edits
     def _guard(self, edit: Callable[[], Any]) -> Any:
@@ -672,7 +838,8 @@ class IngredientTable(QWidget):
             return edit()
         except (ValueError, RuntimeError) as exc:
             self.message.emit(str(exc))
-            self._refresh_fields(range(len(self._headers)))
+            self._data_changed(self.model.index(0, 0),
+                               self.model.index(max(self.model.rowCount() - 1, 0), 0))
             return None
         finally:
             self._busy -= 1
@@ -695,26 +862,75 @@ class IngredientTable(QWidget):
         self._spin_widget = widget
         return True
 
-    def _spin_edit(self, i: int, j: int, field: str, value: float, box: Spinner) -> None:
-        if self._busy:
+    def _field_changed(self, box: FieldSpinner) -> None:
+        if self._busy or self._editor_index is None or not self._editor_index.isValid():
             return
-        avar = self.document.recipe.ingredients[i].targets[j].avar
-        if not self._begin(box, f"Set {avar} {field}"):
+        i, j = self.model.row_of(self._editor_index)
+        rows = self.selected_targets()
+        if (i, j) not in rows:
+            rows = [(i, j)]
+        recipe = self.document.recipe
+        if not self._spin_bases or self._spin_widget is not box:
+            bases = {r: float(getattr(recipe.ingredients[r[0]].targets[r[1]], box.field))
+                     for r in rows}
+            bases[(i, j)] = box.base
+        else:
+            bases = self._spin_bases
+        avar = recipe.ingredients[i].targets[j].avar
+        label = (f"Set {avar} {box.field}" if len(rows) == 1
+                 else f"Set {box.field} of {len(rows)} targets")
+        if not self._begin(box, label):
             return
+        self._spin_bases = bases
+        change = box.change()
+        self._apply_in_spin(bases, box.field, lambda _row, old: change(old))
+
+    def _field_finished(self, box: FieldSpinner) -> None:
+        if self._spin_widget is box:
+            self.commit_pending()
+        if self._editor_index is not None and self._editor_index.isValid():
+            box.start(float(self._editor_index.data(Qt.ItemDataRole.EditRole)))
+
+    def _apply_in_spin(self, bases: dict[tuple[int, int], float], field: str,
+                       change: Callable[[tuple[int, int], float], float]) -> bool:
+        """Inside the open spin: every row's ``field`` as ``change(row, its base)``; False
+        on a refusal."""
         self._busy += 1
         try:
-            self.document.set_target(i, j, **{field: float(value)})
+            for (i, j), old in bases.items():
+                new = change((i, j), old)
+                tgt = self.document.recipe.ingredients[i].targets[j]
+                if float(getattr(tgt, field)) != new:
+                    self.document.set_target(i, j, **{field: new})
+            return True
         except ValueError as exc:
             self.message.emit(str(exc))
+            return False
         finally:
             self._busy -= 1
+
+    def _apply_rows(self, olds: dict[tuple[int, int], float], field: str,
+                    change: Callable[[tuple[int, int], float], float], label: str) -> bool:
+        self.commit_pending()
+        self._end_foreign_session()
+        spin = self.document.begin_spin(label)
+        ok = self._apply_in_spin(olds, field, change)
+        if ok:
+            spin.finish()
+        else:
+            spin.cancel()
+        return ok
+
+    def _set_values(self, wanted: dict[tuple[int, int], float], field: str, label: str) -> bool:
+        return self._apply_rows(dict.fromkeys(wanted, 0.0), field,
+                                lambda row, _old: wanted[row], label)
 
     def _end_spin(self, widget: QWidget) -> None:
         if self._spin_widget is widget:
             self.commit_pending()
 
-    def _filter_edit(self, i: int, h: _IngredientHeader, *, spin: bool) -> None:
-        if self._busy:
+    def _filter_edit(self, i: int, h: IngredientHeader, *, spin: bool) -> None:
+        if self._busy or i < 0:
             return
         ing = self.document.recipe.ingredients[i]
         new = None
@@ -739,7 +955,7 @@ class IngredientTable(QWidget):
             self._guard(lambda: self.document.set_filter(i, new))
 
     def _rename(self, i: int, edit: QLineEdit) -> None:
-        if self._busy or i >= len(self.document.recipe.ingredients):
+        if self._busy or not 0 <= i < len(self.document.recipe.ingredients):
             return
         name = edit.text().strip()
         if name and name != self.document.recipe.ingredients[i].name:
@@ -750,24 +966,25 @@ class IngredientTable(QWidget):
             _set_blocked(edit, edit.setText, current)
 
     def _set_source(self, i: int, avar: str) -> None:
-        if self._busy or avar == self.document.recipe.ingredients[i].source:
+        if self._busy or i < 0 or avar == self.document.recipe.ingredients[i].source:
             return
         self._guard(lambda: self.document.set_ingredient(i, source=avar))
 
     # -------------------------------------------------------------- selection
-    def _on_current_item(self, *_: Any) -> None:
-        if not self._busy:
-            self._open_current()
-            self._emit_selection()
-
     def _emit_selection(self) -> None:
-        i = self.selected()[0]
+        i, j = self.selected()
         self.remove_ingredient_button.setEnabled(i >= 0)
         self.add_target_button.setEnabled(i >= 0)
-        self.remove_target_button.setEnabled(self.selected()[1] >= 0)
+        self.remove_target_button.setEnabled(j >= 0)
+        self.chain_button.setEnabled(len(self.selected_targets()) >= 2)
         if i != self._selected_ingredient:
             self._selected_ingredient = i
             self.ingredientSelected.emit(i)
+        recipe = self.model.recipe
+        self.targetsSelected.emit([recipe.ingredients[a].targets[b].avar
+                                   for a, b in self.selected_targets()
+                                   if a < len(recipe.ingredients)
+                                   and b < len(recipe.ingredients[a].targets)])
 
     def _remove_current(self) -> None:
         i, j = self.selected()
@@ -777,6 +994,22 @@ class IngredientTable(QWidget):
             self.remove_ingredient(i)
 
     # ------------------------------------------------------------------ menus
+    def _chain_menu(self, parent: QWidget) -> QMenu:
+        menu = QMenu("Chain", parent)
+        menu.setObjectName("chainMenu")
+        menu.setToolTipsVisible(True)
+        for field in FIELDS:
+            for text, ease in (("linearly", False), ("eased", True)):
+                action = menu.addAction(f"Distribute {field} {text}",
+                                        lambda f=field, e=ease: self.distribute(f, ease=e))
+                action.setToolTip(f"Keep the first and last selected targets' {field}, "
+                                  f"fill the ones between {text}")
+        menu.addSeparator()
+        for field in FIELDS:
+            menu.addAction(f"Reverse {field}", lambda f=field: self.reverse(f)).setToolTip(
+                f"Flip the {field} values down the selected targets")
+        return menu
+
     def _target_menu(self, i: int, parent: QWidget) -> QMenu:
         menu = QMenu("Add target", parent)
         candidates = self.candidate_targets(i)
@@ -794,37 +1027,21 @@ class IngredientTable(QWidget):
         menu.exec(self.add_target_button.mapToGlobal(QPoint(0, self.add_target_button.height())))
 
     def _context_menu(self, pos: QPoint) -> None:
-        item = self.tree.itemAt(pos)
+        index = self.tree.indexAt(pos)
         menu = QMenu(self)
-        if item is not None:
-            i, j = item.data(0, _ROLE)
-            self.select(i, j)
+        if index.isValid():
+            i, j = self.model.row_of(index)
+            if (i, j) not in self.selected_targets():
+                self.select(i, j)
             menu.addMenu(self._target_menu(i, menu))
             if j >= 0:
-                menu.addAction(f"Remove target {item.text(COL_AVAR)}",
-                               lambda: self.remove_target(i, j))
+                avar = self.model.recipe.ingredients[i].targets[j].avar
+                menu.addAction(f"Remove target {avar}", lambda: self.remove_target(i, j))
+                if len(self.selected_targets()) >= 2:
+                    menu.addMenu(self._chain_menu(menu))
             menu.addSeparator()
             menu.addAction(f"Remove ingredient {self.document.recipe.ingredients[i].name}",
                            lambda: self.remove_ingredient(i))
         menu.addAction("Add ingredient", self.add_ingredient)
         menu.exec(self.tree.viewport().mapToGlobal(pos))
 
-
-def _field_text(field: str, value: float) -> str:
-    """``value`` as the field's spin box shows it (same decimals and suffix)."""
-    _, _, _, decimals, suffix = FIELD_SPIN[field]
-    return f"{value:.{decimals}f}{suffix}"
-
-
-def _dot(i: int, n: int) -> Any:
-    from PySide6.QtGui import QColor, QIcon, QPainter, QPixmap
-
-    pm = QPixmap(10, 10)
-    pm.fill(QColor(0, 0, 0, 0))
-    p = QPainter(pm)
-    p.setRenderHint(QPainter.RenderHint.Antialiasing)
-    p.setBrush(theme.ramp_color(i, n))
-    p.setPen(Qt.PenStyle.NoPen)
-    p.drawEllipse(1, 1, 8, 8)
-    p.end()
-    return QIcon(pm)

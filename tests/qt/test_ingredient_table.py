@@ -185,7 +185,7 @@ def test_add_and_remove_targets_and_ingredients_with_the_buttons(small, qtbot):
     _pick_from_menu(qtbot, "b.rz")
     QTest.mouseClick(table.add_target_button, LEFT)
     assert [t.avar for t in doc.recipe.ingredients[0].targets] == ["c.rz", "b.rz"]
-    qtbot.waitUntil(lambda: table.tree.topLevelItem(0).childCount() == 2, timeout=2000)
+    qtbot.waitUntil(lambda: table.target_count(0) == 2, timeout=2000)
     assert "b.rz" in editor.shown_avars()
 
     table.select(0, 0)
@@ -249,32 +249,26 @@ def test_renaming_an_ingredient_and_a_refused_rename(small, qtbot):
 
 
 def _cell_center(table, ingredient: int, target: int, column: int) -> QPoint:
-    item = table.tree.topLevelItem(ingredient).child(target)
-    return table.tree.visualItemRect(item).center() + QPoint(
-        table.tree.header().sectionViewportPosition(column)
-        + table.tree.header().sectionSize(column) // 2
-        - table.tree.visualItemRect(item).center().x(), 0)
+    return table.cell_rect(ingredient, target, column).center()
 
 
-def test_only_one_row_has_spin_boxes_and_the_others_show_the_numbers(window):
-    from recipe_editor.qt.ingredient_table import COL_SCALE, COL_SHIFT, Spinner
+def test_no_row_has_spin_boxes_until_a_number_is_edited(window):
+    from recipe_editor.qt.ingredient_table import COL_SCALE, COL_SHIFT
 
     table, doc = window.ingredient_table, window.document
     table.select(0, 1)
-    tree = table.tree
-    rows = [tree.topLevelItem(i).child(j) for i in range(tree.topLevelItemCount())
-            for j in range(tree.topLevelItem(i).childCount())]
-    with_boxes = [r for r in rows if isinstance(tree.itemWidget(r, COL_SCALE), Spinner)]
-    assert with_boxes == [tree.topLevelItem(0).child(1)]
-    assert tree.topLevelItem(0).child(1).text(COL_SCALE) == ""  # no text behind the box
-    other = table.tree.topLevelItem(0).child(3)
+    assert table.open_spinner() is None
     tgt = doc.recipe.ingredients[0].targets[3]
-    assert table.tree.itemWidget(other, COL_SCALE) is None
     # The text ends in spaces that line it up with a spin box's text.
-    assert other.text(COL_SCALE).rstrip() == f"{tgt.scale:.3f}"
-    assert other.text(COL_SHIFT).rstrip() == f"{tgt.shift:.2f} f"
+    assert table.cell_text(0, 3, COL_SCALE).endswith(" ")
+    assert table.cell_text(0, 3, COL_SCALE).rstrip() == f"{tgt.scale:.3f}"
+    assert table.cell_text(0, 3, COL_SHIFT).rstrip() == f"{tgt.shift:.2f} f"
     doc.set_target(0, 3, shift=-4.5)
-    assert other.text(COL_SHIFT).rstrip() == "-4.50 f"
+    assert table.cell_text(0, 3, COL_SHIFT).rstrip() == "-4.50 f"
+    box = table.spinner(0, 1, "scale")
+    assert table.open_spinner() is box
+    table.spinner(0, 2, "shift")
+    assert table.open_spinner() is not box  # one cell at a time
 
 
 def test_clicking_a_number_opens_its_spinner_and_typing_is_one_undo_step(window, qtbot):
@@ -286,7 +280,7 @@ def test_clicking_a_number_opens_its_spinner_and_typing_is_one_undo_step(window,
     qtbot.waitUntil(lambda: QApplication.activeWindow() is window, timeout=3000)
     QTest.mouseClick(table.tree.viewport(), LEFT, NOMOD, _cell_center(table, 0, 4, COL_OFFSET))
     assert table.selected() == (0, 4)
-    box = table.tree.itemWidget(table.tree.topLevelItem(0).child(4), COL_OFFSET)
+    box = table.open_spinner()
     qtbot.waitUntil(lambda: box is not None and box.hasFocus(), timeout=2000)
     QTest.keyClicks(box, "2.5")
     assert doc.session is not None
@@ -303,8 +297,7 @@ def test_the_wheel_over_a_number_without_a_spinner_spins_it(window, qtbot):
 
     table, doc = window.ingredient_table, window.document
     table.select(0, 0)
-    row = table.tree.topLevelItem(0).child(5)
-    assert table.tree.itemWidget(row, COL_SHIFT) is None
+    assert table.open_spinner() is None
     shift = doc.recipe.ingredients[0].targets[5].shift
     vp = table.tree.viewport()
     center = QPointF(_cell_center(table, 0, 5, COL_SHIFT))
@@ -313,7 +306,7 @@ def test_the_wheel_over_a_number_without_a_spinner_spins_it(window, qtbot):
                             Qt.MouseButton.NoButton, NOMOD, Qt.ScrollPhase.NoScrollPhase, False)
         QApplication.sendEvent(vp, wheel)
     assert doc.recipe.ingredients[0].targets[5].shift == pytest.approx(shift + 0.5)
-    assert table.tree.itemWidget(row, COL_SHIFT) is not None
+    assert table.open_spinner() is not None and table.open_spinner().field == "shift"
     table.commit_pending()
     assert doc.undo_text == f"Set {doc.recipe.ingredients[0].targets[5].avar} shift"
     doc.undo()
@@ -334,8 +327,9 @@ def test_typing_a_number_on_a_selected_row_edits_its_scale(window, qtbot):
     assert doc.undo_text == f"Set {doc.recipe.ingredients[0].targets[2].avar} scale"
 
 
-def _context_menu_on(table, row_item, *path: str, qtbot) -> None:
-    """Right-click ``row_item`` and click through the popup menus along ``path``."""
+def _context_menu_on(table, row, *path: str, qtbot) -> None:
+    """Right-click the row ``(ingredient, target)`` and click through the popup menus along
+    ``path``."""
     from PySide6.QtGui import QContextMenuEvent
 
     def click(depth: int) -> None:
@@ -347,7 +341,7 @@ def _context_menu_on(table, row_item, *path: str, qtbot) -> None:
         QTest.mouseClick(menu, LEFT, NOMOD, menu.actionGeometry(action).center())
 
     vp = table.tree.viewport()
-    pos = table.tree.visualItemRect(row_item).center()
+    pos = table.cell_rect(*row, 0).center()
     QTimer.singleShot(150, lambda: click(0))
     QApplication.sendEvent(vp, QContextMenuEvent(QContextMenuEvent.Reason.Mouse, pos,
                                                  vp.mapToGlobal(pos)))
@@ -356,18 +350,17 @@ def _context_menu_on(table, row_item, *path: str, qtbot) -> None:
 def test_the_context_menu_adds_and_removes_targets_and_ingredients(small, qtbot):
     doc, table, _ = small
     targets = lambda: [t.avar for t in doc.recipe.ingredients[0].targets]  # noqa: E731
-    _context_menu_on(table, table.tree.topLevelItem(0), "Add target", "b.rz", qtbot=qtbot)
+    _context_menu_on(table, (0, -1), "Add target", "b.rz", qtbot=qtbot)
     qtbot.waitUntil(lambda: targets() == ["c.rz", "b.rz"], timeout=3000)
-    qtbot.waitUntil(lambda: table.tree.topLevelItem(0).childCount() == 2, timeout=2000)
+    qtbot.waitUntil(lambda: table.target_count(0) == 2, timeout=2000)
 
-    row = table.tree.topLevelItem(0).child(0)
-    _context_menu_on(table, row, "Remove target c.rz", qtbot=qtbot)
+    _context_menu_on(table, (0, 0), "Remove target c.rz", qtbot=qtbot)
     qtbot.waitUntil(lambda: targets() == ["b.rz"], timeout=3000)
 
-    _context_menu_on(table, table.tree.topLevelItem(0), "Add ingredient", qtbot=qtbot)
+    _context_menu_on(table, (0, -1), "Add ingredient", qtbot=qtbot)
     qtbot.waitUntil(lambda: len(doc.recipe.ingredients) == 2, timeout=3000)
-    qtbot.waitUntil(lambda: table.tree.topLevelItemCount() == 2, timeout=2000)
-    _context_menu_on(table, table.tree.topLevelItem(1), "Remove ingredient ingredient2",
+    qtbot.waitUntil(lambda: table.ingredient_count() == 2, timeout=2000)
+    _context_menu_on(table, (1, -1), "Remove ingredient ingredient2",
                      qtbot=qtbot)
     qtbot.waitUntil(lambda: len(doc.recipe.ingredients) == 1, timeout=3000)
     for _ in range(4):

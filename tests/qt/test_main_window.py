@@ -141,7 +141,7 @@ def test_extraction_dialog_recovers_the_recipe_and_use_is_undoable(window, qtbot
     assert names == [*names_before, "extracted"]
     assert doc.recipe.ingredients[1].targets == ()  # the new ingredient took its target over
     assert doc.recipe.ingredients[-1].targets[0].fit is not None
-    qtbot.waitUntil(lambda: window.ingredient_table.tree.topLevelItemCount() == len(names),
+    qtbot.waitUntil(lambda: window.ingredient_table.ingredient_count() == len(names),
                     timeout=2000)
     doc.undo()
     assert [i.name for i in doc.recipe.ingredients] == names_before
