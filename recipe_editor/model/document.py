@@ -15,6 +15,7 @@ See ``docs/model.md``.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time as _time
 from collections.abc import Mapping, Sequence
@@ -507,6 +508,19 @@ class Document:
         self._commit(f"Add {avar} knot", self.shot.with_avar(avar, spline.with_knots(knots)),
                      self.recipe, structural=False)
         return i
+
+    def set_knots(self, avar: str, knots: Sequence[Knot], label: str | None = None) -> None:
+        """Replace every knot of source ``avar`` (many keys moved, scaled, pasted or
+        deleted at once): one undo step named ``label``.  Times must increase."""
+        spline = self._editable_spline(avar)
+        knots = tuple(knots)
+        for k in knots:
+            _check_knot(k)
+        for a, b in itertools.pairwise(knots):
+            if not b.time > a.time:
+                raise ValueError(f"{avar}: knot times must increase ({a.time:g} then {b.time:g})")
+        self._commit(label or f"Edit {avar} knots", self.shot.with_avar(
+            avar, spline.with_knots(knots)), self.recipe, structural=False)
 
     def delete_knot(self, avar: str, i: int) -> None:
         """Remove source knot ``i``."""
