@@ -152,3 +152,59 @@ def paste_keys(knots: Sequence[Knot], clip: Sequence[Knot], at: float, *,
     merged = sorted([*kept, *pasted], key=lambda k: k.time)
     ids = {id(k) for k in pasted}
     return tuple(merged), [n for n, k in enumerate(merged) if id(k) in ids]
+
+
+def insert_key(knots: Sequence[Knot], t: float) -> tuple[tuple[Knot, ...], int] | None:
+    """A knot added at ``t`` inside the knots' span without changing the curve: a Bezier
+    segment is split where it passes ``t`` (de Casteljau), its neighbours' handles
+    shortened to match; a linear or held segment gets a knot on its line.  None outside
+    the span or on an existing knot's time."""
+    from recipe_editor.core.spline import Interp
+
+    times = [k.time for k in knots]
+    i = next((n for n in range(1, len(knots)) if times[n - 1] < t < times[n]), None)
+    if i is None:
+        return None
+    a, b = knots[i - 1], knots[i]
+    if a.next_interp == Interp.HELD:
+        new = Knot(time=t, value=a.value, next_interp=Interp.HELD)
+        return (*knots[:i], new, *knots[i:]), i
+    if a.next_interp == Interp.LINEAR:
+        u = (t - a.time) / (b.time - a.time)
+        new = Knot(time=t, value=a.value + (b.left_value - a.value) * u,
+                   next_interp=Interp.LINEAR)
+        return (*knots[:i], new, *knots[i:]), i
+    p0 = (a.time, a.value)
+    p1 = (a.time + a.post_tan_width, a.value + a.post_tan_slope * a.post_tan_width)
+    p2 = (b.time - b.pre_tan_width, b.left_value - b.pre_tan_slope * b.pre_tan_width)
+    p3 = (b.time, b.left_value)
+
+    def x_at(u: float) -> float:
+        m = 1.0 - u
+        return m**3 * p0[0] + 3 * m * m * u * p1[0] + 3 * m * u * u * p2[0] + u**3 * p3[0]
+
+    lo, hi = 0.0, 1.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if x_at(mid) < t:
+            lo = mid
+        else:
+            hi = mid
+    u = 0.5 * (lo + hi)
+
+    def lerp(p: tuple[float, float], q: tuple[float, float]) -> tuple[float, float]:
+        return p[0] + (q[0] - p[0]) * u, p[1] + (q[1] - p[1]) * u
+
+    q1, m12, r2 = lerp(p0, p1), lerp(p1, p2), lerp(p2, p3)
+    q2, r1 = lerp(q1, m12), lerp(m12, r2)
+    s = lerp(q2, r1)
+
+    def slope(p: tuple[float, float], q: tuple[float, float], fallback: float) -> float:
+        return (q[1] - p[1]) / (q[0] - p[0]) if q[0] - p[0] > 1e-12 else fallback
+
+    new = Knot(time=s[0], value=s[1], next_interp=Interp.CURVE,
+               pre_tan_width=s[0] - q2[0], pre_tan_slope=slope(q2, s, 0.0),
+               post_tan_width=r1[0] - s[0], post_tan_slope=slope(s, r1, 0.0))
+    a2 = a.with_(post_tan_width=q1[0] - p0[0])
+    b2 = b.with_(pre_tan_width=p3[0] - r2[0])
+    return (*knots[:i - 1], a2, new, b2, *knots[i + 1:]), i

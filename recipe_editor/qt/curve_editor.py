@@ -13,6 +13,9 @@ curves redraw from the document's events (in place, with ``setData``).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable
+
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt, QTimer, Signal
@@ -22,19 +25,21 @@ from PySide6.QtWidgets import (
     QLabel,
     QListWidget,
     QListWidgetItem,
+    QMenu,
     QSplitter,
     QVBoxLayout,
     QWidget,
 )
 
 from recipe_editor.core.shot import Avar
-from recipe_editor.core.spline import Interp, Spline
+from recipe_editor.core.spline import Interp, Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, StructureChanged
 from recipe_editor.qt import theme
-from recipe_editor.qt.curve_fields import KeyFields, end_open_session
+from recipe_editor.qt.curve_fields import KeyFields
 from recipe_editor.qt.curve_interaction import PICK_RADIUS, CurveInteraction
 from recipe_editor.qt.curve_items import CurveItem, Markers, PlotWidget, swatch
+from recipe_editor.qt.key_commands import KeyCommands
 
 __all__ = ["PICK_RADIUS", "CurveEditor"]
 
@@ -45,13 +50,18 @@ MAX_DENSITY = 32.0
 SAMPLES_PER_FRAME = 3.0
 #: Sampled range beyond each side of the visible one, as a fraction of the visible span.
 MARGIN = 0.15
+#: Arrow key -> (frames, value steps) the selected keys move.
+_NUDGES = {Qt.Key.Key_Left: (-1.0, 0.0), Qt.Key.Key_Right: (1.0, 0.0),
+           Qt.Key.Key_Up: (0.0, 1.0), Qt.Key.Key_Down: (0.0, -1.0)}
+#: On-screen length of a tangent handle, pixels.
+TANGENT_PIXELS = 50.0
 #: Upper bound on samples per curve, whatever the zoom.
 MAX_SAMPLES = 4000
 
 _ROLE_AVAR = Qt.ItemDataRole.UserRole
 
 
-class CurveEditor(QWidget):
+class CurveEditor(KeyCommands, QWidget):
     """The curve editor for one document; see the module docstring for the interaction."""
 
     #: The selected knot changed (or moved): read it with :meth:`selected_knot_info`.
@@ -60,6 +70,10 @@ class CurveEditor(QWidget):
     ingredientRequested = Signal(int)
     #: A message for the status bar (an edit the document refused).
     message = Signal(str)
+    #: What is under the mouse, for the status bar ("tail.rz: driven by root.rz"), or "".
+    hovered = Signal(str)
+    #: The selected curve changed: its avar, or "" for none.
+    curveSelected = Signal(str)
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -68,6 +82,17 @@ class CurveEditor(QWidget):
         # came to see.
         self._ingredient: int | None = 0 if document.recipe.ingredients else None
         self._selected: tuple[str, int] | None = None
+        self._keys: set[tuple[str, int]] = set()
+        self._selected_curve: str | None = None
+        self._highlighted: set[str] = set()
+        self._solo: set[str] | None = None
+        #: Keys land on whole frames (dragging, adding, scaling) while this is on.
+        self.snap = True
+        #: Where scaling pivots in time: ``"frame"`` (the current frame) or ``"first"`` (the
+        #: selection's first key).  The value pivot is the first selected key's value.
+        self.pivot = "frame"
+        self._broken: set[tuple[str, float]] = set()
+        self._clipboard: list[tuple[str, tuple[Knot, ...]]] = []
         self._hidden: set[str] = set()
         self._curves: dict[str, CurveItem] = {}
         self._knots: dict[str, Markers] = {}
@@ -131,7 +156,12 @@ class CurveEditor(QWidget):
 
         self.legend = QListWidget(self)
         self.legend.setObjectName("curveList")
-        self.legend.setToolTip("Curves shown in the editor: untick to hide one")
+        self.legend.setToolTip("Curves shown in the editor: untick to hide one; right-click "
+                               "to isolate the selected curves or show all")
+        self.legend.setSelectionMode(QListWidget.SelectionMode.ExtendedSelection)
+        self.legend.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+        self.legend.customContextMenuRequested.connect(self._legend_menu)
+        self.legend.itemSelectionChanged.connect(self._on_legend_selection)
         self.legend.setUniformItemSizes(True)
         theme.show_check_boxes(self.legend)
         self.legend.itemChanged.connect(self._on_legend_item)
@@ -174,6 +204,7 @@ class CurveEditor(QWidget):
         self.view_box.sigResized.connect(lambda *_: self._update_grid())
 
         self.interaction = CurveInteraction(self)
+        self.plot.installEventFilter(self)
         self.plot.viewport().setMouseTracking(True)
         self.plot.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
 
@@ -208,6 +239,8 @@ class CurveEditor(QWidget):
         """The avar a double-click adds knots to: the selected knot's, else the ingredient's."""
         if self._selected is not None:
             return self._selected[0]
+        if self._selected_curve is not None and self.document.is_editable(self._selected_curve):
+            return self._selected_curve
         if self._ingredient is not None:
             return self.document.recipe.ingredients[self._ingredient].source
         return self._sources[0] if self._sources else None
@@ -225,17 +258,78 @@ class CurveEditor(QWidget):
         return avar, i, k.time, k.value
 
     def select_knot(self, avar: str | None, index: int | None = None) -> None:
-        """Select knot ``index`` of source ``avar`` (None clears the selection)."""
-        new = None
-        if avar is not None and index is not None:
-            curve = self.document.curve(avar)
-            if isinstance(curve, Spline) and 0 <= index < len(curve.knots):
-                new = (avar, index)
-        if new == self._selected:
+        """Select only knot ``index`` of source ``avar`` (None clears the selection)."""
+        if avar is None or index is None:
+            self.set_key_selection(())
+        else:
+            self.set_key_selection({(avar, index)}, primary=(avar, index))
+
+    def selected_keys(self) -> list[tuple[str, int]]:
+        """Every selected key ``(avar, index)``, sorted."""
+        return sorted(self._keys)
+
+    def set_key_selection(self, keys: Iterable[tuple[str, int]],
+                          primary: tuple[str, int] | None = None) -> None:
+        """Select exactly ``keys`` (invalid ones dropped); ``primary`` (default: the first)
+        is the one the number fields and the tangent handles show."""
+        new = {k for k in keys if self._valid_key(k)}
+        if primary not in new:
+            primary = min(new) if new else None
+        if new == self._keys and primary == self._selected:
             return
-        self._selected = new
-        self._update_selection_items()
-        self.knotSelectionChanged.emit()
+        self._keys, self._selected = new, primary
+        self.selection_changed()
+
+    def selected_curve(self) -> str | None:
+        """The curve clicked last (or picked in the legend), or None."""
+        return self._selected_curve
+
+    def select_curve(self, avar: str | None) -> None:
+        """Select the curve ``avar`` (None: none); it is drawn thicker, its legend row
+        selected, and ``curveSelected`` tells the table."""
+        if avar is not None and avar not in self._curves:
+            avar = None
+        if avar == self._selected_curve:
+            return
+        self._selected_curve = avar
+        self._restyle()
+        self.legend.blockSignals(True)
+        for row in range(self.legend.count()):
+            item = self.legend.item(row)
+            item.setSelected(item.data(_ROLE_AVAR) == avar)
+        self.legend.blockSignals(False)
+        self.curveSelected.emit(avar or "")
+
+    def highlight_curves(self, avars: Iterable[str]) -> None:
+        """Draw ``avars`` thicker among the others (the table's selected targets)."""
+        new = {a for a in avars if a in self._curves}
+        if new != self._highlighted:
+            self._highlighted = new
+            self._restyle()
+
+    def isolate_selected(self) -> bool:
+        """Show only the selected curves (the selected curve, the legend's selected rows,
+        the selected keys' curves and the table's highlighted targets); False if none."""
+        chosen = set(self._highlighted) | {a for a, _ in self._keys}
+        if self._selected_curve is not None:
+            chosen.add(self._selected_curve)
+        chosen |= {it.data(_ROLE_AVAR) for it in self.legend.selectedItems()}
+        if not chosen:
+            self.message.emit("select a curve (click it, or pick it in the Curves list) first")
+            return False
+        self._solo = chosen
+        self._apply_visibility()
+        return True
+
+    def show_all_curves(self) -> None:
+        """End an isolate: every curve the legend ticks is shown again."""
+        self._solo = None
+        self._apply_visibility()
+
+    @property
+    def isolated(self) -> set[str] | None:
+        """The curves isolated, or None."""
+        return None if self._solo is None else set(self._solo)
 
     def shown_avars(self) -> list[str]:
         """Every avar with a curve in the editor: sources first, then the targets."""
@@ -313,11 +407,31 @@ class CurveEditor(QWidget):
         """Re-sample the curves for the current zoom in the next event-loop turn."""
         self._resample_timer.start()
 
+    def frame_selection(self) -> None:
+        """F: fit the view to the selected keys, else the selected curve, else everything."""
+        if self._keys:
+            pts = [(k.time, k.value) for a, i in self._keys
+                   for k in (self.document.curve(a).knots[i],)]
+            ts, vs = [p[0] for p in pts], [p[1] for p in pts]
+            t0, t1, v0, v1 = min(ts), max(ts), min(vs), max(vs)
+            if t1 - t0 < 4.0:
+                t0, t1 = t0 - 2.0, t1 + 2.0
+            if v1 - v0 < 1e-6:
+                v0, v1 = v0 - 1.0, v1 + 1.0
+            self.view_box.setRange(xRange=(t0, t1), yRange=(v0, v1), padding=0.15)
+            return
+        if self._selected_curve is not None:
+            self._frame_curves([self._selected_curve])
+            return
+        self.frame_all()
+
     def frame_all(self) -> None:
-        """Fit the view to every visible curve and the shot's frame range."""
+        """A: fit the view to every visible curve and the shot's frame range."""
+        self._frame_curves([a for a in self._curves if self._curves[a].isVisible()])
+
+    def _frame_curves(self, shown: list[str]) -> None:
         shot = self.document.shot
         x0, x1 = float(shot.start), float(shot.end)
-        shown = [a for a in self._curves if self._curves[a].isVisible()]
         lo, hi = -1.0, 1.0
         if shown:
             times = np.linspace(x0, x1, max(int((x1 - x0) * SAMPLES_PER_FRAME), 2))
@@ -327,22 +441,6 @@ class CurveEditor(QWidget):
         if not hi > lo:
             lo, hi = lo - 1.0, hi + 1.0
         self.view_box.setRange(xRange=(x0, x1), yRange=(lo, hi), padding=0.04)
-
-    def delete_selected_knot(self) -> bool:
-        """Delete the selected knot through the document; False when none is selected."""
-        if self._selected is None or self.dragging:
-            return False
-        avar, i = self._selected
-        end_open_session(self.document)
-        try:
-            self.document.delete_knot(avar, i)
-        except ValueError as exc:
-            self.message.emit(str(exc))
-            return False
-        self._selected = None
-        self._update_selection_items()
-        self.knotSelectionChanged.emit()
-        return True
 
     def cancel_drag(self) -> bool:
         """Cancel the drag in progress (restoring the curve); False when none is."""
@@ -373,6 +471,7 @@ class CurveEditor(QWidget):
         targets = ([t.avar for t in ingredients[self._ingredient].targets]
                    if self._ingredient is not None else [])
         self._sources, self._targets = sources, targets
+        self._keys = {k for k in self._keys if k[0] in sources}
         if self._selected is not None and self._selected[0] not in sources:
             self._selected = None
 
@@ -390,6 +489,11 @@ class CurveEditor(QWidget):
             self._add_curve(avar, theme.ramp_color(i, len(targets)), z=20)
 
         self._fill_legend(active_source)
+        if self._selected_curve not in self._curves:
+            self._selected_curve = None
+        self._highlighted &= set(self._curves)
+        self._restyle()
+        self._apply_visibility()
         self._set_times(self._sample_times())
         self._refresh_curves(list(self._curves))
         self._update_selection_items()
@@ -398,7 +502,6 @@ class CurveEditor(QWidget):
     def _add_curve(self, avar: str, color: QColor, z: float) -> None:
         item = CurveItem(pg.mkPen(color, width=1))
         item.setZValue(z)
-        item.setVisible(avar not in self._hidden)
         self.plot_item.addItem(item)
         self._curves[avar] = item
         self._colors[avar] = QColor(color)
@@ -409,8 +512,7 @@ class CurveEditor(QWidget):
         for avar in self._curves:
             role = "source" if avar in self._sources else "target"
             item = QListWidgetItem(swatch(self._colors[avar]), avar)
-            what = "the selected ingredient's source" if avar == active_source else role
-            item.setToolTip(f"{avar}: {what}")
+            item.setToolTip(f"{avar}: {self.describe(avar)}")
             item.setData(_ROLE_AVAR, avar)
             item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
             item.setCheckState(Qt.CheckState.Unchecked if avar in self._hidden
@@ -424,17 +526,51 @@ class CurveEditor(QWidget):
 
     def _on_legend_item(self, item: QListWidgetItem) -> None:
         avar = item.data(_ROLE_AVAR)
-        visible = item.checkState() == Qt.CheckState.Checked
-        if visible:
+        if item.checkState() == Qt.CheckState.Checked:
             self._hidden.discard(avar)
         else:
             self._hidden.add(avar)
-        if avar in self._curves:
-            self._curves[avar].setVisible(visible)
-        if avar in self._knots:
-            self._knots[avar].setVisible(visible)
-        if self._selected is not None and self._selected[0] == avar and not visible:
-            self.select_knot(None)
+        self._apply_visibility()
+
+    def _apply_visibility(self) -> None:
+        """Draw what the legend ticks and an isolate allows; drop hidden keys' selection."""
+        for avar, item in self._curves.items():
+            visible = avar not in self._hidden and (self._solo is None or avar in self._solo)
+            item.setVisible(visible)
+            if avar in self._knots:
+                self._knots[avar].setVisible(visible)
+        keys = {k for k in self._keys if self._curves[k[0]].isVisible()}
+        if keys != self._keys:
+            self.set_key_selection(keys, self._selected)
+
+    def _restyle(self) -> None:
+        """The selected curve and the highlighted targets drawn 2 px wide, the rest 1 px."""
+        for avar, item in self._curves.items():
+            bold = avar == self._selected_curve or avar in self._highlighted
+            width = 2.5 if bold else 1.0
+            if item.pen().widthF() != width:
+                item.set_pen(pg.mkPen(self._colors[avar], width=width))
+
+    def _legend_menu(self, pos: QPoint) -> None:
+        menu = QMenu(self.legend)
+        menu.addAction("Isolate Selected Curves", self.isolate_selected)
+        menu.addAction("Show All Curves", self.show_all_curves)
+        menu.exec(self.legend.viewport().mapToGlobal(pos))
+
+    def _on_legend_selection(self) -> None:
+        items = self.legend.selectedItems()
+        if len(items) == 1:
+            self.select_curve(items[0].data(_ROLE_AVAR))
+
+    def describe(self, avar: str) -> str:
+        """What ``avar`` is: "source of tail", "driven by root.rz (tail)", ..."""
+        for ing in self.document.recipe.ingredients:
+            if any(t.avar == avar for t in ing.targets):
+                return f"driven by {ing.source} ({ing.name})"
+        users = [ing.name for ing in self.document.recipe.ingredients if ing.source == avar]
+        if users:
+            return f"source of {', '.join(users)}: keys editable"
+        return "keys editable" if self.document.is_editable(avar) else "not editable"
 
     # --------------------------------------------------------------- sampling
     def _wanted_density(self) -> float:
@@ -528,7 +664,8 @@ class CurveEditor(QWidget):
         self._refresh_curves(shown)
         if event.phase != "changing":
             self._before_session = None
-        if self._selected is not None and self._selected[0] in event.avars:
+        if any(a in event.avars for a, _ in self._keys):
+            self._validate_selection()
             self.selection_changed()
 
     def _on_structure(self, _: StructureChanged) -> None:
@@ -537,19 +674,23 @@ class CurveEditor(QWidget):
     def _on_document(self) -> None:
         if self.dragging:
             self.interaction.end()
-        self._selected = None
+        self._selected, self._keys, self._selected_curve, self._solo = None, set(), None, None
+        self._broken.clear()
         if self._ingredient is None and self.document.recipe.ingredients:
             self._ingredient = 0
         self._rebuild()
         self.frame_all()
 
+    def _valid_key(self, key: tuple[str, int]) -> bool:
+        avar, i = key
+        curve = self.document.shot.avars.get(avar)
+        return (isinstance(curve, Spline) and self.document.is_editable(avar)
+                and 0 <= i < curve.knot_count)
+
     def _validate_selection(self) -> None:
-        if self._selected is None:
-            return
-        avar, i = self._selected
-        curve = self.document.curve(avar) if avar in self.document.shot.avars else None
-        if not isinstance(curve, Spline) or not 0 <= i < len(curve.knots):
-            self._selected = None
+        self._keys = {k for k in self._keys if self._valid_key(k)}
+        if self._selected is not None and self._selected not in self._keys:
+            self._selected = min(self._keys) if self._keys else None
 
     def _update_selection_items(self) -> None:
         self._validate_selection()
@@ -561,9 +702,8 @@ class CurveEditor(QWidget):
             self._tangent_ends.setData([], [])
             self._tangent_points = {}
             return
-        avar, i = self._selected
-        k = self.document.curve(avar).knots[i]
-        self._selected_knot_item.setData([k.time], [k.value])
+        pts = [self.document.curve(a).knots[i] for a, i in self._keys]
+        self._selected_knot_item.setData([k.time for k in pts], [k.value for k in pts])
         self._update_tangents()
 
     def _update_tangents(self) -> None:
@@ -572,16 +712,21 @@ class CurveEditor(QWidget):
         avar, i = self._selected
         knots = self.document.curve(avar).knots
         k = knots[i]
-        (x0, x1), _ = self.view_box.viewRange()
-        # A zero-width tangent still gets a handle the animator can grab.
-        fallback = max((x1 - x0) / 40.0, 1e-3)
+        # Handles of a fixed on-screen length (as Maya draws them): grabbable at any zoom.
+        tr = self.viewport_transform()
+        sx, sy = tr.m11(), tr.m22()
         pts: dict[str, tuple[float, float]] = {}
+
+        def handle(sign: float, slope: float, value: float) -> tuple[float, float]:
+            px, py = sx, slope * sy
+            norm = math.hypot(px, py) or 1.0
+            dt = sign * TANGENT_PIXELS / norm
+            return k.time + dt, value + slope * dt
+
         if i > 0 and knots[i - 1].next_interp == Interp.CURVE:
-            w = k.pre_tan_width or fallback
-            pts["pre"] = (k.time - w, k.left_value - k.pre_tan_slope * w)
+            pts["pre"] = handle(-1.0, k.pre_tan_slope, k.left_value)
         if i < len(knots) - 1 and k.next_interp == Interp.CURVE:
-            w = k.post_tan_width or fallback
-            pts["post"] = (k.time + w, k.value + k.post_tan_slope * w)
+            pts["post"] = handle(1.0, k.post_tan_slope, k.value)
         self._tangent_points = pts
         xs: list[float] = []
         ys: list[float] = []
@@ -591,6 +736,103 @@ class CurveEditor(QWidget):
         self._tangent_lines.setData(np.array(xs), np.array(ys))
         self._tangent_ends.setData([p[0] for p in pts.values()], [p[1] for p in pts.values()])
 
+    # --------------------------------------------------------- picking, selecting
+    def curve_at(self, pos: QPointF) -> str | None:
+        """The visible curve passing within the pick radius of viewport ``pos`` (the one
+        drawn on top when several do), else None."""
+        t, _ = self.viewport_to_view(pos)
+        tr = self.viewport_transform()
+        best: tuple[float, float, str] | None = None
+        for avar, item in self._curves.items():
+            if not item.isVisible():
+                continue
+            x, y = item.getData()
+            if x.size < 2 or not x[0] <= t <= x[-1]:
+                continue
+            j = int(np.clip(np.searchsorted(x, t), 1, x.size - 1))
+            # The segment under the cursor and its neighbours, in pixels.
+            seg = slice(max(j - 2, 0), min(j + 2, x.size))
+            sx = tr.m11() * x[seg] + tr.m21() * y[seg] + tr.dx()
+            sy = tr.m12() * x[seg] + tr.m22() * y[seg] + tr.dy()
+            d = float(np.min(np.hypot(sx - pos.x(), sy - pos.y())))
+            if d <= PICK_RADIUS and (best is None or (d, -item.zValue()) < best[:2]):
+                best = (d, -item.zValue(), avar)
+        return None if best is None else best[2]
+
+    def hover(self, pos: QPointF) -> None:
+        """Say what is under the mouse (a curve and what drives it) on ``hovered``."""
+        avar = self.curve_at(pos)
+        self.hovered.emit("" if avar is None else f"{avar}: {self.describe(avar)}")
+
+    def explain_target(self, avar: str) -> None:
+        """A double-click on a target: select its curve and ingredient, and say why it has
+        no keys of its own."""
+        self.select_curve(avar)
+        for n, ing in enumerate(self.document.recipe.ingredients):
+            if any(t.avar == avar for t in ing.targets):
+                if n != self._ingredient:
+                    self.ingredientRequested.emit(n)
+                self.message.emit(f"{avar} is driven by {ing.source} through {ing.name}: "
+                                  "edit the source's keys or the ingredient's numbers")
+                return
+
+    def select_in_rect(self, t0: float, t1: float, v0: float, v1: float, *,
+                       add: bool = False) -> None:
+        """Select every visible key inside the view rectangle (``add``: to the selection)."""
+        keys = set(self._keys) if add else set()
+        for avar, item in self._knots.items():
+            if not item.isVisible():
+                continue
+            curve = self.document.curve(avar)
+            if not isinstance(curve, Spline):
+                continue
+            t, v = curve.times, curve.values
+            inside = np.flatnonzero((t >= t0) & (t <= t1) & (v >= v0) & (v <= v1))
+            keys |= {(avar, int(i)) for i in inside}
+        self.set_key_selection(keys, self._selected if self._selected in keys else None)
+        if keys:
+            self.show_source_of(min(keys)[0])
+
+    def click_empty(self, pos: QPointF, *, add: bool = False) -> None:
+        """A click on no key: select the curve under it (Shift keeps the keys), or clear."""
+        avar = self.curve_at(pos)
+        if not add:
+            self.set_key_selection(())
+        self.select_curve(avar)
+        if avar is not None and avar in self._sources:
+            self.show_source_of(avar)
+
+    def scale_pivot(self) -> tuple[float, float]:
+        """Where scaling pivots: the current frame (or the first selected key's time) and
+        the first selected key's value."""
+        keys = self.selected_keys()
+        if not keys:
+            return float(self.document.frame), 0.0
+        first = min((self.document.curve(a).knots[i] for a, i in keys), key=lambda k: k.time)
+        t = float(self.document.frame) if self.pivot == "frame" else first.time
+        return t, first.value
+
+    def is_broken(self, avar: str, i: int) -> bool:
+        """A knot whose tangent sides move apart: broken on purpose, or already different."""
+        k = self.document.curve(avar).knots[i]
+        return k.pre_tan_slope != k.post_tan_slope or (avar, k.time) in self._broken
+
+    def set_broken(self, avar: str, i: int, broken: bool) -> None:
+        """Mark knot ``i`` of ``avar`` broken (its sides move apart) or not."""
+        t = self.document.curve(avar).knots[i].time
+        if broken:
+            self._broken.add((avar, t))
+        else:
+            self._broken.discard((avar, t))
+
+    def default_width(self, avar: str, i: int, side: str) -> float:
+        """A third of the segment on ``side`` of knot ``i`` (for a zero-width tangent)."""
+        knots: tuple[Knot, ...] = self.document.curve(avar).knots
+        j = i - 1 if side == "pre" else i + 1
+        if not 0 <= j < len(knots):
+            return 1.0
+        return abs(knots[i].time - knots[j].time) / 3.0
+
     # ------------------------------------------------------------------ mouse
     def viewport_transform(self) -> QTransform:
         """View units -> viewport pixels (pyqtgraph's child transform, then the view's)."""
@@ -599,6 +841,13 @@ class CurveEditor(QWidget):
         return self.view_box.childGroup.sceneTransform() * self.plot.viewportTransform()
 
     def eventFilter(self, obj: QObject, event: QEvent) -> bool:
+        if obj is self.plot and event.type() == QEvent.Type.KeyPress:
+            assert isinstance(event, QKeyEvent)
+            step = _NUDGES.get(event.key())
+            if step is not None and self.selected_keys() and not self.dragging:
+                self.nudge(*step)
+                return True
+            return False
         if obj is self.legend and event.type() == QEvent.Type.ShortcutOverride:
             assert isinstance(event, QKeyEvent)
             # Space ticks the current curve here rather than starting playback.

@@ -72,6 +72,11 @@ class CurveItem(pg.GraphicsObject):
     def pen(self) -> Any:
         return self._pen
 
+    def set_pen(self, pen: Any) -> None:
+        """Draw with ``pen`` from the next paint."""
+        self._pen = pen
+        self.update()
+
     def boundingRect(self) -> QRectF:
         return self._rect
 

@@ -12,11 +12,12 @@ from __future__ import annotations
 import functools
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer
-from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
     QDialog,
@@ -28,11 +29,12 @@ from PySide6.QtWidgets import (
     QMenu,
     QMessageBox,
     QTextBrowser,
+    QToolBar,
     QVBoxLayout,
     QWidget,
 )
 
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.spline import Interp
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, DocumentReplaced, StructureChanged
@@ -121,6 +123,9 @@ class MainWindow(QMainWindow):
         self.curve_editor.ingredientRequested.connect(lambda i: self.ingredient_table.select(i))
         self.curve_editor.knotSelectionChanged.connect(self._on_knot_selection)
         self.curve_editor.message.connect(self.show_message)
+        self.curve_editor.hovered.connect(self._on_hover)
+        self.curve_editor.curveSelected.connect(self._on_curve_selected)
+        self.ingredient_table.targetsSelected.connect(self.curve_editor.highlight_curves)
         self.chain_view.message.connect(self.show_message)
         subscription = document.events.subscribe(
             curves=self._on_curves, structure=self._on_curves,
@@ -215,25 +220,65 @@ class MainWindow(QMainWindow):
             c("&Edit", "undo", "&Undo", self.undo, (std.Undo,), "Undo the last step"),
             c("&Edit", "redo", "&Redo", self.redo, ("Ctrl+Shift+Z", "Ctrl+Y"),
               "Redo the last undone step"),
-            c("&Edit", "delete", "&Delete Knot", self.delete_selected, ("Del",),
-              "Delete the selected knot (in the table: the selected row)", window_only=True,
+            c("&Edit", "delete", "&Delete Keys", self.delete_selected, ("Del",),
+              "Delete the selected keys (in the table: the selected row)", window_only=True,
               separator_before=True),
+            c("&Edit", "copy", "&Copy Keys", self.curve_editor.copy_keys, (std.Copy,),
+              "Copy the selected keys", window_only=True),
+            c("&Edit", "paste", "&Paste Keys", self.paste_keys, (std.Paste,),
+              "Paste the copied keys at the current frame (one undo step)", window_only=True),
             c("&Edit", "add_ingredient", "Add &Ingredient", self.ingredient_table.add_ingredient,
               (), "Add an ingredient driven by the first source avar", separator_before=True),
-            # Like the Graph Editor's tangent buttons: they act on the selected knot, one undo
-            # step each. The keys follow Maya's: the interpolation of the segment after it.
+            c("&Key", "insert_key", "&Insert Key", self.insert_key, ("S",),
+              "A key at the current frame on the selected source curve; the shape stays",
+              window_only=True),
+            c("&Key", "snap", "S&nap to Frames", self.toggle_snap, (),
+              "Dragging, adding and scaling keys land on whole frames", checkable=True,
+              checked=True, separator_before=True),
+            c("&Key", "snap_selection", "Snap Selection to Frames",
+              lambda: self._key_command(self.curve_editor.snap_selection), (),
+              "Move the selected keys to their nearest whole frames"),
+            c("&Key", "move_tool", "&Move Keys Tool", lambda: self.set_key_tool("move"), ("W",),
+              "Dragging selected keys moves them", window_only=True, checkable=True,
+              checked=True, separator_before=True),
+            c("&Key", "scale_tool", "Scale Keys &Tool", lambda: self.set_key_tool("scale"),
+              ("R",), "Dragging a selected key scales the selection about the pivot",
+              window_only=True, checkable=True),
+            c("&Key", "scale_keys", "Scale Keys…", self.scale_keys_dialog, ("Ctrl+Alt+R",),
+              "Scale the selected keys in time and value by numbers (retime a motion)"),
+            c("&Key", "pivot_first", "Pivot on First Selected Key", self.toggle_pivot, (),
+              "Scale about the selection's first key instead of the current frame",
+              checkable=True),
+            # Like the Graph Editor's tangent buttons: on every selected key, one undo step
+            # each. The keys follow Maya's: the interpolation of the segment after the key.
             *(c("&Key", f"interp_{name}", text, functools.partial(self.set_selected_interp, mode),
-                (keys,), "Interpolation of the segment after the selected knot")
+                (keys,), "Interpolation of the segments after the selected keys",
+                separator_before=name == "curve")
               for name, text, mode, keys in interp),
             c("&Key", "auto_tangents", "&Auto-Ease Tangents", self.auto_ease_selected,
               ("Alt+4",), "Tangents as OpenUSD's auto-ease gives them (Maya's auto ease)",
               separator_before=True),
             c("&Key", "flat_tangents", "&Flat Tangents", self.flatten_selected, ("Alt+5",),
-              "Zero slope on both sides of the selected knot"),
-            c("&View", "frame_all", "&Frame All", self.curve_editor.frame_all, ("F",),
+              "Zero slope on both sides of the selected keys"),
+            c("&Key", "break_tangents", "&Break Tangents",
+              lambda: self._key_command(self.curve_editor.break_tangents), ("Alt+6",),
+              "Each side of the selected keys' tangents moves alone"),
+            c("&Key", "unify_tangents", "&Unify Tangents",
+              lambda: self._key_command(self.curve_editor.unify_tangents), ("Alt+7",),
+              "Both sides of the selected keys take one slope and move together"),
+            c("&View", "frame_selection", "&Frame Selection", self.curve_editor.frame_selection,
+              ("F",), "Fit the curve editor to the selected keys or curve (else everything)",
+              window_only=True),
+            c("&View", "frame_all", "Frame &All", self.curve_editor.frame_all, ("A",),
               "Fit the curve editor to every visible curve", window_only=True),
+            c("&View", "isolate", "&Isolate Selected Curves", self.curve_editor.isolate_selected,
+              ("Ctrl+I",), "Show only the selected curves"),
+            c("&View", "show_all", "Show All &Curves", self.curve_editor.show_all_curves,
+              ("Ctrl+Shift+I",), "End an isolate"),
             c("&View", "play", "&Play / Pause", self.timeline.toggle_play, ("Space",),
-              "Play or pause the shot", window_only=True),
+              "Play or pause the shot", window_only=True, separator_before=True),
+            c("&Help", "getting_started", "&Getting Started", self.show_getting_started, (),
+              "The editor in five minutes"),
             c("&Help", "shortcuts", "&Keyboard Shortcuts", self.show_shortcuts, ("F1",),
               "Every command and its keys"),
         ]
@@ -259,27 +304,53 @@ class MainWindow(QMainWindow):
         self.interp_actions: dict[Interp, QAction] = {
             Interp.CURVE: a["interp_curve"], Interp.LINEAR: a["interp_linear"],
             Interp.HELD: a["interp_held"]}
+        tools = QActionGroup(self)
+        for name in ("move_tool", "scale_tool"):
+            tools.addAction(a[name])
+        bar = QToolBar("Keys", self)
+        bar.setObjectName("keysToolBar")
+        bar.setMovable(False)
+        for name, short in (("snap", "Snap"), ("move_tool", "Move (W)"),
+                            ("scale_tool", "Scale (R)"), ("frame_selection", "Frame (F)"),
+                            ("insert_key", "Key (S)")):
+            a[name].setIconText(short)
+            bar.addAction(a[name])
+        self.addToolBar(bar)
+        self.key_toolbar = bar
 
     def shortcut_rows(self) -> list[tuple[str, str, str, str]]:
         """``(menu, command, keys, tip)`` of every menu command with keys, from the actions."""
         return shortcut_rows(self.menus)
 
-    def show_shortcuts(self) -> QDialog:
-        """Help > Keyboard Shortcuts: every command with keys, read from the actions."""
+    def _text_dialog(self, name: str, title: str, html: str) -> QDialog:
         dialog = QDialog(self)
-        dialog.setObjectName("shortcutsDialog")
-        dialog.setWindowTitle("Keyboard shortcuts")
+        dialog.setObjectName(name)
+        dialog.setWindowTitle(title)
         text = QTextBrowser(dialog)
-        text.setObjectName("shortcutsText")
-        text.setHtml(shortcut_html(self.shortcut_rows(), MOUSE_BINDINGS))
+        text.setObjectName(f"{name}Text")
+        text.setHtml(html)
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close, dialog)
         buttons.rejected.connect(dialog.reject)
         lay = QVBoxLayout(dialog)
         lay.addWidget(text)
         lay.addWidget(buttons)
         dialog.resize(720, 620)
-        dialog.setModal(False)
         dialog.show()
+        return dialog
+
+    def show_getting_started(self) -> QDialog:
+        """Help > Getting Started."""
+        from recipe_editor.qt.help import GETTING_STARTED
+
+        return self._text_dialog("gettingStartedDialog", "Getting started", GETTING_STARTED)
+
+    def show_shortcuts(self) -> QDialog:
+        """Help > Keyboard Shortcuts: every command with keys, read from the actions."""
+        dialog = self._text_dialog("shortcutsDialog", "Keyboard shortcuts",
+                                   shortcut_html(self.shortcut_rows(), MOUSE_BINDINGS))
+        text = dialog.findChild(QTextBrowser)
+        if text is not None:
+            text.setObjectName("shortcutsText")
         return dialog
 
     # ------------------------------------------------------------------ layout
@@ -338,6 +409,20 @@ class MainWindow(QMainWindow):
         self._update_frame_label()
         selected = self.ingredient_table.selected()[0]
         self.curve_editor.set_ingredient(selected if selected >= 0 else None)
+
+    def _on_hover(self, text: str) -> None:
+        if text:
+            self.statusBar().showMessage(text, 3000)
+        else:
+            self.statusBar().clearMessage()
+
+    def _on_curve_selected(self, avar: str) -> None:
+        """A curve clicked: its target row (or its ingredient, for a source) is selected."""
+        for i, ing in enumerate(self.document.recipe.ingredients):
+            for j, t in enumerate(ing.targets):
+                if t.avar == avar:
+                    self.ingredient_table.select(i, j)
+                    return
 
     def _on_ingredient_selected(self, index: int) -> None:
         self.curve_editor.set_ingredient(index if index >= 0 else None)
@@ -427,7 +512,7 @@ class MainWindow(QMainWindow):
         self._update_undo_actions()
 
     def delete_selected(self) -> None:
-        """Delete: the selected knot in the curve editor, or the table's selected row
+        """Delete: the selected keys in the curve editor, or the table's selected row
         when the table has focus."""
         focus = QApplication.focusWidget()
         if focus is not None and self.ingredient_table.isAncestorOf(focus):
@@ -436,46 +521,55 @@ class MainWindow(QMainWindow):
         self.commit_pending()
         self.curve_editor.delete_selected_knot()
 
-    def _selected_source_knot(self) -> tuple[str, int, Knot] | None:
-        selected = self.curve_editor.selected_knot()
-        if selected is None:
-            self.show_message("select a knot first")
-            return None
-        avar, i = selected
-        curve = self.document.curve(avar)
-        if not isinstance(curve, Spline) or not 0 <= i < curve.knot_count:
-            return None
-        return avar, i, curve.knots[i]
-
-    def _edit_selected_knot(self, label: str, change: Any) -> None:
-        found = self._selected_source_knot()
-        if found is None:
-            return
-        avar, i, knot = found
+    def _key_command(self, command: Callable[[], object]) -> None:
         self.commit_pending()
-        try:
-            self.document.set_knot(avar, i, change(avar, i, knot))
-        except ValueError as exc:
-            self.show_message(f"{label}: {exc}")
+        command()
 
     def set_selected_interp(self, interp: Interp) -> None:
-        """Set the interpolation of the segment after the selected knot (one undo step)."""
-        self._edit_selected_knot("interpolation",
-                                 lambda avar, i, knot: knot.with_(next_interp=interp))
+        """Interpolation of the segments after the selected keys (one undo step)."""
+        self._key_command(lambda: self.curve_editor.set_selection_interp(interp))
 
     def auto_ease_selected(self) -> None:
-        """Give the selected knot Ts's auto-ease tangents (one undo step)."""
-        from recipe_editor.core.ts import auto_tangents
-
-        def change(avar: str, i: int, knot: Knot) -> Knot:
-            return auto_tangents(self.document.curve(avar).knots, i)
-
-        self._edit_selected_knot("auto-ease", change)
+        """Ts's auto-ease tangents on the selected keys (one undo step)."""
+        self._key_command(lambda: self.curve_editor.set_selection_tangents("auto"))
 
     def flatten_selected(self) -> None:
-        """Zero both tangent slopes of the selected knot (one undo step)."""
-        self._edit_selected_knot("flat tangents", lambda avar, i, knot: knot.with_(
-            pre_tan_slope=0.0, post_tan_slope=0.0))
+        """Zero both tangent slopes of the selected keys (one undo step)."""
+        self._key_command(lambda: self.curve_editor.set_selection_tangents("flat"))
+
+    def insert_key(self) -> None:
+        """S: a key at the current frame on the selected source curve."""
+        self._key_command(self.curve_editor.insert_key_at_frame)
+
+    def paste_keys(self) -> None:
+        """Ctrl+V: the copied keys at the current frame."""
+        self._key_command(self.curve_editor.paste_keys)
+
+    def toggle_snap(self) -> None:
+        """Key > Snap to Frames follows its check mark."""
+        self.curve_editor.snap = self.action_map["snap"].isChecked()
+
+    def toggle_pivot(self) -> None:
+        """Key > Pivot on First Selected Key follows its check mark."""
+        self.curve_editor.pivot = "first" if self.action_map["pivot_first"].isChecked() \
+            else "frame"
+
+    def set_key_tool(self, tool: str) -> None:
+        """``"move"`` (W) or ``"scale"`` (R): what dragging selected keys does."""
+        self.curve_editor.interaction.scale_tool = tool == "scale"
+        self.action_map["scale_tool" if tool == "scale" else "move_tool"].setChecked(True)
+
+    def scale_keys_dialog(self) -> QDialog | None:
+        """Key > Scale Keys…: time and value scale of the selected keys by numbers."""
+        from recipe_editor.qt.scale_dialog import ScaleKeysDialog
+
+        if not self.curve_editor.selected_keys():
+            self.show_message("select keys first (click, Shift+click or drag a marquee)")
+            return None
+        self.commit_pending()
+        dialog = ScaleKeysDialog(self.curve_editor, self)
+        dialog.open()
+        return dialog
 
     def open_extraction_dialog(self) -> Any:
         """Show the extraction dialog (modal); returns it after it closes."""

@@ -87,3 +87,23 @@ def test_set_knots_is_one_step_and_refuses_disorder():
     with pytest.raises(ValueError, match="must increase"):
         doc.set_knots("root.rz", knots[::-1])
     assert not doc.can_undo
+
+
+def test_inserting_a_key_keeps_the_curve():
+    from recipe_editor.core.spline import Interp
+    from recipe_editor.io.shots import load_shot
+    from recipe_editor.model.keys import insert_key
+    from recipe_editor.resources import DEFAULT_SHOT
+
+    spline = load_shot(DEFAULT_SHOT).avars["root.rz"]
+    t = np.linspace(spline.knots[0].time, spline.knots[-1].time, 2000)
+    before = evaluate(spline, t)
+    for at in (37.3, 100.0, 150.5):
+        knots, i = insert_key(spline.knots, at)
+        assert knots[i].time == pytest.approx(at) and len(knots) == spline.knot_count + 1
+        np.testing.assert_allclose(evaluate(Spline(knots), t), before, atol=1e-9)
+    linear = _knots([0, 10])
+    linear = (linear[0].with_(next_interp=Interp.LINEAR), linear[1])
+    knots, i = insert_key(linear, 2.5)
+    assert knots[i].value == pytest.approx(0.25)
+    assert insert_key(linear, 10.0) is None and insert_key(linear, 11.0) is None

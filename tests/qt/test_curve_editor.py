@@ -147,7 +147,7 @@ def test_double_click_adds_a_knot_and_delete_removes_it(window, qtbot):
     new = doc.curve(SOURCE).knots
     assert len(new) == len(knots) + 1
     assert editor.selected_knot() == (SOURCE, i + 1)
-    assert new[i + 1].time == pytest.approx(t_click)
+    assert new[i + 1].time == round(t_click)  # snapping to whole frames is on by default
     assert new[i + 1].value == pytest.approx(v_click)
     assert doc.undo_text == f"Add {SOURCE} knot"
 
