@@ -249,10 +249,10 @@ class CurveInteraction(QObject):
         side = self.hit_tangent(pos)
         primary = editor.selected_knot()
         key = self.hit_key(pos)
-        if side is not None and key is not None and key != primary:
-            # A handle lying over another key: the nearer of the two wins (the key on a tie).
-            if self._pixels_to_key(pos, key) <= self._pixels_to_handle(pos, side):
-                side = None
+        # A handle lying over another key: the nearer of the two wins (the key on a tie).
+        if side is not None and key is not None and key != primary and \
+                self._pixels_to_key(pos, key) <= self._pixels_to_handle(pos, side):
+            side = None
         if side is not None and primary is not None:
             avar, i = primary
             knot = editor.document.curve(avar).knots[i]

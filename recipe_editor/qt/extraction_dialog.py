@@ -57,18 +57,22 @@ def _optional_spin(lo: float, hi: float, value: float, suffix: str,
 
 
 def merged_recipe(recipe: Recipe, extraction: Extraction) -> Recipe:
-    """``recipe`` plus the extracted ingredient (renamed if the name is taken); targets the
-    new ingredient drives are removed from the ingredients that drove them."""
+    """``recipe`` plus the extracted ingredient, last (renamed if the name is taken); targets
+    the new ingredient drives are removed from the ingredients that drove them, and an
+    ingredient left with no targets goes too."""
     new = extraction.ingredient
     taken = {t.avar for t in new.targets}
     kept = []
     for ing in recipe.ingredients:
         targets = tuple(t for t in ing.targets if t.avar not in taken)
-        kept.append(ing if len(targets) == len(ing.targets) else ing.with_(targets=targets))
+        if len(targets) == len(ing.targets):
+            kept.append(ing)
+        elif targets:
+            kept.append(ing.with_(targets=targets))
     names = {ing.name for ing in kept}
     name, n = new.name, 2
     while name in names:
-        name, n = f"{new.name}{n}", n + 1
+        name, n = f"{new.name} {n}", n + 1
     return recipe.with_(ingredients=(*kept, new.with_(name=name)))
 
 
@@ -102,7 +106,9 @@ class ExtractionDialog(QDialog):
         self.min_on, self.min_shift = _optional_spin(-span, span, 0.0, " f", self)
         self.max_on, self.max_shift = _optional_spin(-span, span, min(24.0, span), " f", self)
         self.highpass_on, self.highpass = _optional_spin(1.0, 1.0e5, 48.0, " f", self)
-        self.name_edit = QLineEdit("extracted", self)
+        self.name_edit = QLineEdit("", self)
+        self.name_edit.setPlaceholderText("named after the source")
+        self.name_edit.setToolTip("The new ingredient's name (empty: the source avar's)")
         form = QFormLayout()
         for label, check, spin in (("Min shift", self.min_on, self.min_shift),
                                    ("Max shift", self.max_on, self.max_shift),
@@ -241,7 +247,7 @@ class ExtractionDialog(QDialog):
                 min_shift=self.min_shift.value() if self.min_on.isChecked() else None,
                 max_shift=self.max_shift.value() if self.max_on.isChecked() else None,
                 highpass=self.highpass.value() if self.highpass_on.isChecked() else None,
-                name=self.name_edit.text().strip() or "extracted")
+                name=self.name_edit.text().strip() or source)
         except (ExtractionError, ValueError) as exc:
             self._show_warnings(str(exc))
             return None
@@ -271,8 +277,11 @@ class ExtractionDialog(QDialog):
         if session is not None:
             session.finish()
         new = merged_recipe(self.document.recipe, self.extraction)
+        ing = new.ingredients[-1]
         try:
-            self.document.set_recipe(new, f"Use extracted {new.ingredients[-1].name}")
+            self.document.set_recipe(
+                new, f"Use extracted ingredient {ing.name} ({len(ing.targets)} target"
+                     f"{'' if len(ing.targets) == 1 else 's'})")
         except ValueError as exc:
             self._show_warnings(str(exc))
             return

@@ -454,7 +454,10 @@ class IngredientTable(QWidget):
             self.tree.setColumnWidth(col, width)
         header.setDefaultAlignment(Qt.AlignmentFlag.AlignCenter)
         self.model.rowsInserted.connect(self._rows_inserted)
-        self.model.modelReset.connect(self._open_headers)
+        self._names_before: set[str] = set()
+        self.model.modelAboutToBeReset.connect(lambda: setattr(
+            self, "_names_before", {g.name for g in self.model.recipe.ingredients}))
+        self.model.modelReset.connect(self._after_reset)
         self.model.dataChanged.connect(self._data_changed)
 
         self.add_ingredient_button = QPushButton("+ Ingredient", self)
@@ -704,8 +707,19 @@ class IngredientTable(QWidget):
             for i in range(first, last + 1):
                 self._open_header(i)
                 self.tree.expand(self.model.index(i, 0))
+            # A new ingredient (added, pasted, extracted, or back by an undo) is shown.
+            self.select(first)
         else:
             self.tree.expand(parent)
+
+    def _after_reset(self) -> None:
+        self._open_headers()
+        names = [g.name for g in self.model.recipe.ingredients]
+        new = [i for i, n in enumerate(names) if n not in self._names_before]
+        if len(new) == 1 and self._names_before:
+            self.select(new[0])
+        elif self.selected()[0] < 0 and names:
+            self.select(0)
 
     def _data_changed(self, top: QModelIndex, bottom: QModelIndex, *_: object) -> None:
         if top.parent().isValid():

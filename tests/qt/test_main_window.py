@@ -138,9 +138,12 @@ def test_extraction_dialog_recovers_the_recipe_and_use_is_undoable(window, qtbot
     names_before = [i.name for i in doc.recipe.ingredients]
     QTest.mouseClick(dialog.use_button, LEFT)
     names = [i.name for i in doc.recipe.ingredients]
-    assert names == [*names_before, "extracted"]
-    assert doc.recipe.ingredients[1].targets == ()  # the new ingredient took its target over
+    # Named after its source (taken: a number follows); the ingredient whose only target
+    # it took over leaves no empty ingredient behind.
+    assert names == ["tail", "right_fin", ingredient.source]
     assert doc.recipe.ingredients[-1].targets[0].fit is not None
+    assert doc.undo_text == f"Use extracted ingredient {names[-1]} (1 target)"
+    qtbot.waitUntil(lambda: window.ingredient_table.selected() == (2, -1), timeout=2000)
     qtbot.waitUntil(lambda: window.ingredient_table.ingredient_count() == len(names),
                     timeout=2000)
     doc.undo()

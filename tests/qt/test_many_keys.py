@@ -11,6 +11,8 @@ from tests.qt.conftest import NO_DISPLAY_REASON, have_display
 if not have_display():
     pytest.skip(NO_DISPLAY_REASON, allow_module_level=True)
 
+import itertools
+
 from PySide6.QtCore import QEvent, QPoint, QPointF, Qt, QTimer
 from PySide6.QtGui import QMouseEvent
 from PySide6.QtTest import QTest
@@ -90,7 +92,7 @@ def test_click_shift_click_ctrl_click_and_the_marquee(window, qtbot):
     # Shift adds a second marquee's keys.
     d = keys[-2]
     _marquee(editor, knots[d].time - 0.5, knots[d].time + 0.5, -1000, 1000, SHIFT)
-    assert editor.selected_keys() == inside + [(SOURCE, d)]
+    assert editor.selected_keys() == [*inside, (SOURCE, d)]
 
 
 def test_dragging_ten_selected_keys_moves_them_all_live_as_one_step(window, qtbot):
@@ -194,7 +196,7 @@ def test_retime_the_swim_25_percent_faster_and_the_targets_follow(window, qtbot)
     for i in sel:
         assert knots[i].time == round(41.0 + (knots0[i].time - 41.0) * 0.8)
     times = [k.time for k in knots]
-    assert all(b - a >= 1.0 for a, b in zip(times, times[1:], strict=False))
+    assert all(b - a >= 1.0 for a, b in itertools.pairwise(times))
     assert doc.curve(target) != target0  # the targets follow at once
     # The retimed strokes are 0.8 as long: a stroke that took 16 frames takes about 13.
     assert knots[sel[2]].time - knots[sel[0]].time == pytest.approx(
@@ -219,7 +221,7 @@ def test_the_scale_tool_scales_by_dragging_and_never_crosses(window, qtbot):
     # Dragged back past the pivot: the keys squeeze up, a frame apart, never crossing.
     _move(vp, QPoint(pivot.x() - 200, start.y()))
     times = [k.time for k in doc.curve(SOURCE).knots]
-    assert all(b - a >= 1.0 for a, b in zip(times, times[1:], strict=False))
+    assert all(b - a >= 1.0 for a, b in itertools.pairwise(times))
     _move(vp, QPoint((start.x() + pivot.x()) // 2, start.y()))
     QTest.mouseRelease(vp, LEFT, NOMOD, QPoint((start.x() + pivot.x()) // 2, start.y()))
     knots = doc.curve(SOURCE).knots
@@ -379,6 +381,6 @@ def test_selecting_target_rows_highlights_their_curves(window, qtbot):
     editor, table, doc = window.curve_editor, window.ingredient_table, window.document
     table.select_targets([(0, 1), (0, 3)])
     avars = {doc.recipe.ingredients[0].targets[j].avar for j in (1, 3)}
-    assert editor._highlighted == avars  # noqa: SLF001 - what is drawn thicker
+    assert editor._highlighted == avars
     assert editor.isolate_selected()
     assert {a for a in editor.shown_avars() if editor.is_curve_visible(a)} == avars
