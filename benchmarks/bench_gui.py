@@ -2,11 +2,14 @@
 
 Opens the editor on the bundled example (fish swimming with turns, swim recipe) in a
 1600x900 window, presses on a source knot in the curve editor and drags it through 200
-real mouse-move events sent to the plot's viewport.  Prints:
+real mouse-move events sent to the plot's viewport; then drags 10 selected keys the same
+way, and scales 30 selected keys in time with the scale tool (R) about the first.  Prints:
 
 - ``drag_curves_ms_median`` / ``drag_curves_ms_p95``: from sending one move event to the
   end of a forced synchronous repaint of the curve plot's and the ingredient table's
   viewports (the document re-evaluates inside the event; target <= 16 ms at p95);
+- ``drag_10_keys_ms_*``, ``time_scale_30_keys_ms_*``: the same for the two many-key drags
+  (target: the 10-key drag within 1.5x the single-key drag);
 - ``drag_3d_fps``: 3D view frames shown per second of drag wall time, the event loop
   being run between moves so the view's coalesced renders can happen and its frames
   (drawn in the render process, ``recipe_editor/render/server.py``) can come back
@@ -143,9 +146,66 @@ def _bare_repaint_ms(curves: Any, repaints: int) -> list[float]:
     return out
 
 
+def _drag(app: Any, curves: Any, table: Any, view: Any, doc: Any, keys: list[int], moves: int,
+          path: Any, *, scale: bool = False) -> dict[str, Any]:
+    """Select ``keys`` of the source, press on the middle one and drag it along ``path(i,
+    start)`` through ``moves`` real mouse moves; times from each move event to the end of
+    a forced repaint of the curve plot and the table (the event loop runs between moves, so
+    the 3D view's coalesced frames come and go).  The drag is undone afterwards."""
+    from PySide6 import QtCore, QtGui
+
+    viewport = curves.plot.viewport()
+    table_vp = _table_viewport(table)
+    source = doc.source_avars()[0]
+    if hasattr(curves, "set_key_selection"):
+        curves.set_key_selection([(source, i) for i in keys], (source, keys[len(keys) // 2]))
+        curves.interaction.scale_tool = scale
+    grab = keys[-1] if scale else keys[len(keys) // 2]
+    start = QtCore.QPointF(curves.knot_viewport_pos(source, grab))
+    left = QtCore.Qt.MouseButton.LeftButton
+    none = QtCore.Qt.KeyboardModifier.NoModifier
+
+    def send(kind: QtCore.QEvent.Type, pos: QtCore.QPointF, button: Any, buttons: Any) -> None:
+        event = QtGui.QMouseEvent(kind, pos, viewport.mapToGlobal(pos), button, buttons, none)
+        QtCore.QCoreApplication.sendEvent(viewport, event)
+
+    send(QtCore.QEvent.Type.MouseButtonPress, start, left, left)
+    app.processEvents()
+    renders0 = view.render_count
+    times_ms: list[float] = []
+    parts_ms: dict[str, list[float]] = {"event": [], "eval": [], "plot": [], "table": []}
+    pos = start
+    t_start = time.perf_counter()
+    for i in range(moves):
+        pos = path(i, start)
+        t0 = time.perf_counter()
+        send(QtCore.QEvent.Type.MouseMove, pos, QtCore.Qt.MouseButton.NoButton, left)
+        t1 = time.perf_counter()
+        viewport.repaint()
+        t2 = time.perf_counter()
+        table_vp.repaint()
+        t3 = time.perf_counter()
+        times_ms.append((t3 - t0) * 1000.0)
+        parts_ms["event"].append((t1 - t0) * 1000.0)
+        parts_ms["eval"].append(float(doc.last_eval_ms))
+        parts_ms["plot"].append((t2 - t1) * 1000.0)
+        parts_ms["table"].append((t3 - t2) * 1000.0)
+        app.processEvents()
+    wall = time.perf_counter() - t_start
+    renders = view.render_count - renders0
+    send(QtCore.QEvent.Type.MouseButtonRelease, pos, left, QtCore.Qt.MouseButton.NoButton)
+    app.processEvents()
+    undo = doc.undo_text
+    doc.undo()
+    if hasattr(curves, "set_key_selection"):
+        curves.interaction.scale_tool = False
+    return {"times": times_ms, "parts": parts_ms, "fps": renders / wall if wall > 0 else 0.0,
+            "renders": renders, "wall": wall, "undo": undo, "source": source, "grab": grab}
+
+
 def run(moves: int, use_widgets: bool) -> int:
     os.environ.setdefault("RECIPE_EDITOR_SETTINGS_DIR", tempfile.mkdtemp(prefix="bench_gui_"))
-    from PySide6 import QtCore, QtGui
+    from PySide6 import QtCore
 
     from recipe_editor.qt.app import get_app
     from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT
@@ -161,85 +221,81 @@ def run(moves: int, use_widgets: bool) -> int:
     for _ in range(10):
         app.processEvents()
 
-    viewport = curves.plot.viewport()
-    table_vp = _table_viewport(table)
     source = doc.source_avars()[0]
     spline = doc.curve(source)
     x_lo, x_hi = curves.view_box.viewRange()[0]
     middle = [i for i, k in enumerate(spline.knots) if x_lo < k.time < x_hi]
     index = middle[len(middle) // 2]
-    start = curves.knot_viewport_pos(source, index)
-    left = QtCore.Qt.MouseButton.LeftButton
-    none = QtCore.Qt.KeyboardModifier.NoModifier
+    ten = middle[max(0, len(middle) // 2 - 5):][:10]
+    thirty = list(range(1, min(31, spline.knot_count)))
 
-    def send(kind: QtCore.QEvent.Type, pos: QtCore.QPointF, button: Any, buttons: Any) -> None:
-        event = QtGui.QMouseEvent(kind, pos, viewport.mapToGlobal(pos), button, buttons, none)
-        QtCore.QCoreApplication.sendEvent(viewport, event)
-
-    send(QtCore.QEvent.Type.MouseButtonPress, QtCore.QPointF(start), left, left)
-    app.processEvents()
-    renders0 = view.render_count
-    render_ms: list[float] = []
-    times_ms: list[float] = []
-    parts_ms: dict[str, list[float]] = {"event": [], "eval": [], "plot": [], "table": []}
-    t_start = time.perf_counter()
-    for i in range(moves):
+    def wiggle(i: int, start: Any) -> Any:
         # Up and down by up to 80 px and sideways by up to 6 px: a value tweak with a nudge.
         phase = 2 * math.pi * (i + 1) / 50
-        pos = QtCore.QPointF(start.x() + 6 * math.sin(phase / 2), start.y() - 80 * math.sin(phase))
-        t0 = time.perf_counter()
-        send(QtCore.QEvent.Type.MouseMove, pos, QtCore.Qt.MouseButton.NoButton, left)
-        t1 = time.perf_counter()
-        viewport.repaint()
-        t2 = time.perf_counter()
-        table_vp.repaint()
-        t3 = time.perf_counter()
-        times_ms.append((t3 - t0) * 1000.0)
-        parts_ms["event"].append((t1 - t0) * 1000.0)
-        parts_ms["eval"].append(float(doc.last_eval_ms))
-        parts_ms["plot"].append((t2 - t1) * 1000.0)
-        parts_ms["table"].append((t3 - t2) * 1000.0)
-        count = view.render_count
-        app.processEvents()
-        if view.render_count > count:
-            render_ms.append(view.last_render_ms)
-    wall = time.perf_counter() - t_start
-    renders = view.render_count - renders0
-    send(QtCore.QEvent.Type.MouseButtonRelease, pos, left, QtCore.Qt.MouseButton.NoButton)
-    app.processEvents()
+        return QtCore.QPointF(start.x() + 6 * math.sin(phase / 2),
+                              start.y() - 80 * math.sin(phase))
 
-    median = statistics.median(times_ms)
-    p95 = _percentile(times_ms, 0.95)
-    fps = renders / wall if wall > 0 else 0.0
+    pivot_x = curves.knot_viewport_pos(source, thirty[0]).x()
+
+    def retime(i: int, start: Any) -> Any:
+        # The last key swings between 70 % and 110 % of its distance from the pivot.
+        f = 0.9 + 0.2 * math.sin(2 * math.pi * (i + 1) / 50)
+        return QtCore.QPointF(pivot_x + (start.x() - pivot_x) * f, start.y())
+
+    runs = {"drag": _drag(app, curves, table, view, doc, [index], moves, wiggle)}
+    # An editor without many-key selection (an older checkout) measures the single drag only.
+    many_keys = hasattr(curves, "set_key_selection")
+    if many_keys:
+        runs["drag_10_keys"] = _drag(app, curves, table, view, doc, ten, moves, wiggle)
+        runs["time_scale_30_keys"] = _drag(app, curves, table, view, doc, thirty, moves,
+                                           retime, scale=True)
     bare = _bare_repaint_ms(curves, moves)
     unit = statistics.median(bare)
+
+    single = runs["drag"]
     print(f"window: {'widgets' if use_widgets else 'MainWindow'} {WIDTH}x{HEIGHT}, "
-          f"drag {source} knot {index}, {moves} moves, undo: {doc.undo_text!r}")
-    figures = {
+          f"drag {source} knot {index}, {moves} moves, undo: {single['undo']!r}")
+    if many_keys:
+        print(f"  10 keys {ten[0]}-{ten[-1]} ({runs['drag_10_keys']['undo']!r}); 30 keys "
+              f"scaled in time about knot {thirty[0]} ({runs['time_scale_30_keys']['undo']!r})")
+    figures: dict[str, float] = {
         "bare_repaint_ms_median": unit,
         "bare_repaint_ms_p95": _percentile(bare, 0.95),
-        "drag_curves_ms_median": median,
-        "drag_curves_ms_p95": p95,
     }
+    names = {"drag": "drag_curves", "drag_10_keys": "drag_10_keys",
+             "time_scale_30_keys": "time_scale_30_keys"}
+    for key, r in runs.items():
+        figures[f"{names[key]}_ms_median"] = statistics.median(r["times"])
+        figures[f"{names[key]}_ms_p95"] = _percentile(r["times"], 0.95)
     for name, value in figures.items():
         print(f"{name}: {value:.2f}")
+    fps = single["fps"]
     print(f"drag_3d_fps: {fps:.1f}")
+    if many_keys:
+        print(f"drag_10_keys_3d_fps: {runs['drag_10_keys']['fps']:.1f}")
     for name, value in figures.items():
-        if not name.startswith("bare_repaint_ms_median"):
+        if name != "bare_repaint_ms_median":
             print(f"{name.replace('_ms', '')}_vs_bare_repaint: {value / unit:.2f}")
     if fps > 0:
         print(f"drag_3d_frame_vs_bare_repaint: {1000.0 / fps / unit:.2f}")
-    print("breakdown (median ms): " + ", ".join(
-        f"{k} {statistics.median(v):.2f}" for k, v in parts_ms.items())
-        + "  (event = move handling incl. eval and views' event handlers)")
-    print(f"drag_3d_renders {renders} in {wall * 1000:.0f} ms; 3D render median "
-          f"{statistics.median(render_ms) if render_ms else float('nan'):.1f} ms, "
-          f"last pose update {view.last_update_ms:.2f} ms, size {view.width()}x{view.height()}")
-    ok = p95 <= TARGET_P95_MS and fps >= TARGET_FPS
-    print(f"targets: p95 <= {TARGET_P95_MS:g} ms, 3D >= {TARGET_FPS:g} fps: "
-          f"{'met' if ok else 'NOT met'}")
+    many = 0.0
+    if many_keys:
+        many = figures["drag_10_keys_ms_median"] / figures["drag_curves_ms_median"]
+        many95 = figures["drag_10_keys_ms_p95"] / figures["drag_curves_ms_p95"]
+        print(f"drag_10_keys_vs_drag: median {many:.2f}, p95 {many95:.2f} (target <= 1.5)")
+    for key, r in runs.items():
+        print(f"breakdown {names[key]} (median ms): " + ", ".join(
+            f"{k} {statistics.median(v):.2f}" for k, v in r["parts"].items()))
+    print("  (event = move handling incl. eval and views' event handlers)")
+    print(f"drag_3d_renders {single['renders']} in {single['wall'] * 1000:.0f} ms; 3D render "
+          f"median {view.last_render_ms:.1f} ms (last), last pose update "
+          f"{view.last_update_ms:.2f} ms, size {view.width()}x{view.height()}")
+    p95 = figures["drag_curves_ms_p95"]
+    ok = p95 <= TARGET_P95_MS and fps >= TARGET_FPS and many <= 1.5
+    print(f"targets: p95 <= {TARGET_P95_MS:g} ms, 3D >= {TARGET_FPS:g} fps, 10-key drag "
+          f"<= 1.5x the single-key drag: {'met' if ok else 'NOT met'}")
     view.shutdown()
-    # The drag left the document modified: close without the save prompt.
+    # The drags left the document modified: close without the save prompt.
     getattr(window, "close_without_saving", window.close)()
     return 0
 
