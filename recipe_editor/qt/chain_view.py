@@ -99,6 +99,9 @@ def joint_role_colors(document: Document, rig: Rig) -> list[str]:
     return colors
 
 
+#: Camera presets of :meth:`ChainView.set_view`.
+VIEW_PRESETS = ("home", "side", "front", "top")
+
 class ChainView(QtWidgets.QWidget):
     """A 3D view (VTK through pyvista, off screen) of ``document``'s rig at ``document.frame``.
 
@@ -134,6 +137,7 @@ class ChainView(QtWidgets.QWidget):
         self.follow = False
         self._follow_anchor = np.zeros(3)
         self._world_cache: np.ndarray | None = None
+        self._home: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self._cache_wanted = False
 
         # VTK renders off screen and the view paints the pixels: a QOpenGLWidget (what
@@ -172,7 +176,8 @@ class ChainView(QtWidgets.QWidget):
         self.setAttribute(QtCore.Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.setFocusPolicy(QtCore.Qt.FocusPolicy.ClickFocus)
         self.setMinimumSize(200, 150)
-        self.setToolTip("Drag to orbit, middle-drag to pan, right-drag or wheel to zoom")
+        self.setToolTip("Drag to orbit, middle-drag to pan, right-drag or wheel to zoom; "
+                        "View > 3D View presets (Ctrl+1 to Ctrl+4): home, side, front, top")
         # A view deleted with its parent, never shut down, must still let go of its X
         # render window while the display exists (not at interpreter exit).
         plotter, iren, link, view_id = self.plotter, self._iren, self._link, self._view_id
@@ -257,6 +262,35 @@ class ChainView(QtWidgets.QWidget):
         names = self._name_set
         return not avars or any(a in names for a in avars)
 
+    def set_view(self, preset: str) -> bool:
+        """Put the camera at a preset: ``"home"`` (the three-quarter view it starts at),
+        ``"side"`` (across the chain), ``"front"`` (along it) or ``"top"``, at the home
+        view's distance from the same point; False without a rig."""
+        if self._home is None or preset not in VIEW_PRESETS:
+            return False
+        position, focal, up, angle = self._home
+        cam = self.plotter.camera
+        view_up = np.asarray(up, dtype=float)
+        if preset == "home":
+            eye = np.asarray(position, dtype=float)
+        else:
+            home = np.asarray(position, dtype=float) - focal
+            distance = float(np.linalg.norm(home))
+            flat = home - np.dot(home, view_up) * view_up
+            side = flat / (np.linalg.norm(flat) or 1.0)
+            along = np.cross(view_up, side)
+            eye = focal + distance * {"side": side, "front": along, "top": view_up}[preset]
+            if preset == "top":
+                # Looking straight down, "up" on screen is the way the chain runs.
+                view_up = along
+        cam.focal_point = tuple(focal)
+        cam.position = tuple(eye)
+        cam.up = tuple(view_up)
+        cam.view_angle = angle
+        self.plotter.renderer.ResetCameraClippingRange()
+        self._render_soon()
+        return True
+
     def _rig_for(self, document: Document) -> Rig | None:
         rig = getattr(document, "rig", None)
         if rig is None and document.shot.character:
@@ -335,6 +369,7 @@ class ChainView(QtWidgets.QWidget):
                                  background=BACKGROUND))
         self._pose_stale = False
         self._set_label()
+        self._home = camera
         position, focal, up, angle = camera
         cam = self.plotter.camera
         cam.focal_point = tuple(focal)

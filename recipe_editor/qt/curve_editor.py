@@ -171,9 +171,11 @@ class CurveEditor(KeyCommands, QWidget):
         lay = QVBoxLayout(left)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(2)
-        title = QLabel("Curves", left)
-        title.setStyleSheet("color: #9a9a9a; padding: 2px 4px;")
-        lay.addWidget(title)
+        self.legend_title = QLabel("Curves", left)
+        self.legend_title.setObjectName("curveListTitle")
+        self.legend_title.setWordWrap(True)
+        self.legend_title.setStyleSheet("color: #9a9a9a; padding: 2px 4px;")
+        lay.addWidget(self.legend_title)
         lay.addWidget(self.legend)
         self.fields = KeyFields(document, self.selected_knot, lambda: self.dragging, self)
         self.fields.message.connect(self.message)
@@ -507,6 +509,10 @@ class CurveEditor(KeyCommands, QWidget):
         self._colors[avar] = QColor(color)
 
     def _fill_legend(self, active_source: str | None) -> None:
+        if self._targets and active_source is not None:
+            self.legend_title.setText(f"Curves · targets driven by {active_source}")
+        else:
+            self.legend_title.setText("Curves")
         self.legend.blockSignals(True)
         self.legend.clear()
         for avar in self._curves:

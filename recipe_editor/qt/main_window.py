@@ -41,7 +41,7 @@ from recipe_editor.model.events import CurvesChanged, DocumentReplaced, Structur
 from recipe_editor.model.files import SavedFiles, is_bundled, load_document
 from recipe_editor.model.recovery import RecoveryStore
 from recipe_editor.qt.actions import Command, build_menus, shortcut_html, shortcut_rows
-from recipe_editor.qt.chain_view import ChainView
+from recipe_editor.qt.chain_view import VIEW_PRESETS, ChainView
 from recipe_editor.qt.curve_editor import CurveEditor
 from recipe_editor.qt.curve_interaction import MOUSE_BINDINGS
 from recipe_editor.qt.ingredient_table import IngredientTable
@@ -275,6 +275,10 @@ class MainWindow(QMainWindow):
               ("Ctrl+I",), "Show only the selected curves"),
             c("&View", "show_all", "Show All &Curves", self.curve_editor.show_all_curves,
               ("Ctrl+Shift+I",), "End an isolate"),
+            *(c("&View", f"view_{name}", f"3D View: {name.title()}",
+                functools.partial(self.chain_view.set_view, name), (f"Ctrl+{n}",),
+                f"Put the 3D camera at the {name} view", separator_before=n == 1)
+              for n, name in enumerate(VIEW_PRESETS, start=1)),
             c("&View", "play", "&Play / Pause", self.timeline.toggle_play, ("Space",),
               "Play or pause the shot", window_only=True, separator_before=True),
             c("&Help", "getting_started", "&Getting Started", self.show_getting_started, (),
