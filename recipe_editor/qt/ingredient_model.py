@@ -1,10 +1,10 @@
 """The recipe as a Qt item model: ingredient rows, each with its target rows below.
 
 ``RecipeModel`` reads the document and maps its events onto Qt's model signals: an
-ingredient or target added or removed is ``beginInsertRows`` / ``beginRemoveRows`` of
-that one row, an edited value is ``dataChanged`` of its cells, and only a change that
-is neither (a whole recipe opened, ingredients reordered) resets the model.  It never
-edits the document; the table does, through document methods.
+ingredient or target added or removed is an inserted or removed row (``rowsInserted`` /
+``rowsRemoved``), an edited value is ``dataChanged`` of the cells whose text changed,
+and only a change that is neither (a whole recipe opened, ingredients reordered) resets
+the model.  It never edits the document; the table does, through document methods.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from PySide6.QtCore import QAbstractItemModel, QModelIndex, QPersistentModelIndex, Qt, QTimer
-from PySide6.QtGui import QColor, QIcon, QPainter, QPixmap
+from PySide6.QtCore import QModelIndex, QPersistentModelIndex, Qt, QTimer
+from PySide6.QtGui import QColor, QIcon, QPainter, QPixmap, QStandardItem, QStandardItemModel
 
 from recipe_editor.core.recipe_types import Ingredient, Recipe
 from recipe_editor.core.shot import Avar
@@ -30,14 +30,11 @@ FIELD_COLUMNS = {"scale": COL_SCALE, "offset": COL_OFFSET, "shift": COL_SHIFT}
 COLUMN_FIELDS = {c: f for f, c in FIELD_COLUMNS.items()}
 #: Per target field: (single step, decimals, suffix).
 FIELD_FORMAT = {"scale": (0.05, 3, ""), "offset": (0.5, 3, ""), "shift": (0.25, 2, " f")}
-#: ``(ingredient, target)`` of an index (target -1 on an ingredient row).
-ROW_ROLE = Qt.ItemDataRole.UserRole
 #: A target field's number (float) on its cell.
 VALUE_ROLE = Qt.ItemDataRole.UserRole + 1
 _RIGHT = Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter
 
 Index = QModelIndex | QPersistentModelIndex
-_ROOT = QModelIndex()
 
 
 def field_text(field: str, value: float) -> str:
@@ -118,8 +115,12 @@ def _one_changed(old: Sequence[str], new: Sequence[str]) -> tuple[str, int] | No
     return None
 
 
-class RecipeModel(QAbstractItemModel):
-    """Ingredients (top-level rows) and their targets (child rows) of ``document``."""
+class RecipeModel(QStandardItemModel):
+    """Ingredients (top-level rows) and their targets (child rows) of ``document``.
+
+    The cells are ``QStandardItem`` s, so the view paints them without calling Python; the
+    model keeps them equal to the document's recipe, changing only cells whose text
+    changed."""
 
     def __init__(self, document: Document, pad: str = "") -> None:
         super().__init__()
@@ -135,8 +136,7 @@ class RecipeModel(QAbstractItemModel):
         self._values_timer.setSingleShot(True)
         self._values_timer.setInterval(0)
         self._values_timer.timeout.connect(self._flush_values)
-        self._refresh_warnings()
-        self._refresh_values(None)
+        self._build_all()
         self._subscription: Subscription = document.events.subscribe(
             curves=self._on_curves, structure=lambda _: self._sync(),
             frame=lambda _: self._refresh_values(None), document=lambda _: self._sync())
@@ -155,8 +155,8 @@ class RecipeModel(QAbstractItemModel):
         """``(ingredient, target)`` of ``index``; target -1 on an ingredient row."""
         if not index.isValid():
             return -1, -1
-        parent = int(index.internalId())
-        return (index.row(), -1) if parent == 0 else (parent - 1, index.row())
+        parent = index.parent()
+        return (index.row(), -1) if not parent.isValid() else (parent.row(), index.row())
 
     def target_index(self, i: int, j: int, column: int = 0) -> QModelIndex:
         """The index of target ``j`` of ingredient ``i`` (invalid when out of range)."""
@@ -166,97 +166,100 @@ class RecipeModel(QAbstractItemModel):
         """The cutoff warning of ingredient ``i``, if any."""
         return self._warnings.get(i)
 
-    # -------------------------------------------------------------- Qt model
-    def index(self, row: int, column: int, parent: Index = _ROOT) -> QModelIndex:
-        if not self.hasIndex(row, column, parent):
-            return QModelIndex()
-        if not parent.isValid():
-            return self.createIndex(row, column, 0)
-        return self.createIndex(row, column, parent.row() + 1)
-
-    def parent(self, index: Index = _ROOT) -> QModelIndex:  # type: ignore[override]
-        # QObject.parent() shares the name: Qt calls this one with an index.
-        if not index.isValid() or int(index.internalId()) == 0:
-            return QModelIndex()
-        return self.createIndex(int(index.internalId()) - 1, 0, 0)
-
-    def rowCount(self, parent: Index = _ROOT) -> int:
-        if not parent.isValid():
-            return len(self._recipe.ingredients)
-        if int(parent.internalId()) != 0 or parent.column() != 0:
-            return 0
-        return len(self._recipe.ingredients[parent.row()].targets)
-
-    def columnCount(self, parent: Index = _ROOT) -> int:
-        return len(COLUMNS)
-
     def headerData(self, section: int, orientation: Qt.Orientation,
                    role: int = Qt.ItemDataRole.DisplayRole) -> Any:
-        if orientation == Qt.Orientation.Horizontal:
+        if orientation == Qt.Orientation.Horizontal and 0 <= section < len(COLUMNS):
             if role == Qt.ItemDataRole.DisplayRole:
                 return COLUMNS[section]
             if role == Qt.ItemDataRole.ToolTipRole:
-                return ("Target avar", "Value scale (Shift/Ctrl-select rows to edit many; "
-                        "type +=2 or *1.1 for relative changes)", "Value offset",
-                        "Time shift in frames", "How well extraction fitted the example",
-                        "The target's value at the current frame")[section]
-        return None
+                return _HEADER_TIPS[section]
+        return super().headerData(section, orientation, role)
 
-    def flags(self, index: Index) -> Qt.ItemFlag:
-        if not index.isValid():
-            return Qt.ItemFlag.NoItemFlags
-        base = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
-        j = self.row_of(index)[1]
-        if (j >= 0 and index.column() in COLUMN_FIELDS) or (j < 0 and index.column() == 0):
-            base |= Qt.ItemFlag.ItemIsEditable
-        return base
+    # --------------------------------------------------------------- building
+    def _ingredient_row(self, i: int, ing: Ingredient) -> list[QStandardItem]:
+        head = QStandardItem()
+        head.setFlags(_ENABLED | Qt.ItemFlag.ItemIsEditable)
+        head.setData(ing.name, Qt.ItemDataRole.AccessibleTextRole)
+        rest = []
+        for _ in range(len(COLUMNS) - 1):
+            cell = QStandardItem()
+            cell.setFlags(_ENABLED)
+            rest.append(cell)
+        for j in range(len(ing.targets)):
+            head.appendRow(self._target_row(ing, j))
+        self._style_ingredient(head, i, ing)
+        return [head, *rest]
 
-    def data(self, index: Index, role: int = Qt.ItemDataRole.DisplayRole) -> Any:
-        if not index.isValid():
-            return None
-        i, j = self.row_of(index)
-        if role == ROW_ROLE:
-            return i, j
-        ing = self._recipe.ingredients[i]
-        col = index.column()
-        if j < 0:
-            if role == Qt.ItemDataRole.ToolTipRole:
-                return self._warnings.get(i) or f"{ing.name}: driven by {ing.source}"
-            if role == Qt.ItemDataRole.AccessibleTextRole and col == 0:
-                return ing.name
-            return None
+    def _style_ingredient(self, head: QStandardItem, i: int, ing: Ingredient) -> None:
+        tip = self._warnings.get(i) or f"{ing.name}: driven by {ing.source}"
+        if head.toolTip() != tip:
+            head.setToolTip(tip)
+
+    def _target_row(self, ing: Ingredient, j: int) -> list[QStandardItem]:
         tgt = ing.targets[j]
-        if role == Qt.ItemDataRole.DisplayRole:
-            if col == COL_AVAR:
-                return tgt.avar
-            if col in COLUMN_FIELDS:
-                field = COLUMN_FIELDS[col]
-                return field_text(field, float(getattr(tgt, field))) + self.pad
-            if col == COL_FIT:
-                return "—" if tgt.fit is None else f"{tgt.fit.r2:.3f}"
-            value = self._values.get(tgt.avar)
-            return "" if value is None else f"{value:.2f}"
-        if role == VALUE_ROLE and col in COLUMN_FIELDS:
-            return float(getattr(tgt, COLUMN_FIELDS[col]))
-        if role == Qt.ItemDataRole.EditRole and col in COLUMN_FIELDS:
-            return float(getattr(tgt, COLUMN_FIELDS[col]))
-        if role == Qt.ItemDataRole.TextAlignmentRole and col != COL_AVAR:
-            return int(_RIGHT)
-        if role == Qt.ItemDataRole.DecorationRole and col == COL_AVAR:
-            key = (j, len(ing.targets))
-            if key not in self._dots:
-                self._dots[key] = _dot(*key)
-            return self._dots[key]
-        if role == Qt.ItemDataRole.ToolTipRole:
-            if col == COL_AVAR:
-                return f"{tgt.avar}: driven by {ing.source} ({ing.name})"
-            if col in COLUMN_FIELDS:
-                return f"{tgt.avar} {COLUMN_FIELDS[col]}: click, wheel or type (+=2, *1.1)"
-            if col == COL_FIT and tgt.fit is not None:
-                return f"r² {tgt.fit.r2:.4f}, rms {tgt.fit.rms:.4g}"
-            if col == COL_VALUE:
-                return f"{tgt.avar} at frame {self.document.frame:g}"
-        return None
+        cells = []
+        for col in range(len(COLUMNS)):
+            cell = QStandardItem()
+            editable = col in COLUMN_FIELDS
+            cell.setFlags(_ENABLED | Qt.ItemFlag.ItemIsEditable if editable else _ENABLED)
+            if col != COL_AVAR:
+                cell.setTextAlignment(_RIGHT)
+            cells.append(cell)
+        self._fill_target(cells, ing, j)
+        cells[COL_VALUE].setToolTip(f"{tgt.avar} at the current frame")
+        value = self._values.get(tgt.avar)
+        cells[COL_VALUE].setText("" if value is None else f"{value:.2f}")
+        return cells
+
+    def _fill_target(self, cells: Sequence[QStandardItem], ing: Ingredient, j: int) -> None:
+        """Each cell of target row ``j`` set from the recipe (only where it changed)."""
+        tgt = ing.targets[j]
+        n = len(ing.targets)
+        key = (j, n)
+        if key not in self._dots:
+            self._dots[key] = _dot(*key)
+        avar_cell = cells[COL_AVAR]
+        if avar_cell.text() != tgt.avar:
+            avar_cell.setText(tgt.avar)
+        if avar_cell.data(_DOT_ROLE) != key:
+            avar_cell.setIcon(self._dots[key])
+            avar_cell.setData(key, _DOT_ROLE)
+        tip = f"{tgt.avar}: driven by {ing.source} ({ing.name})"
+        if avar_cell.toolTip() != tip:
+            avar_cell.setToolTip(tip)
+        for field, col in FIELD_COLUMNS.items():
+            value = float(getattr(tgt, field))
+            text = field_text(field, value) + self.pad
+            cell = cells[col]
+            if cell.text() != text:
+                cell.setText(text)
+                cell.setData(value, VALUE_ROLE)
+                cell.setToolTip(f"{tgt.avar} {field}: click, wheel or type (+=2, *1.1)")
+        fit = "—" if tgt.fit is None else f"{tgt.fit.r2:.3f}"
+        if cells[COL_FIT].text() != fit:
+            cells[COL_FIT].setText(fit)
+            cells[COL_FIT].setToolTip("" if tgt.fit is None else
+                                      f"r² {tgt.fit.r2:.4f}, rms {tgt.fit.rms:.4g}")
+
+    def _build_all(self) -> None:
+        self.beginResetModel()
+        self.blockSignals(True)
+        try:
+            # Inside this reset the rows go quietly (clear() would reset a second time).
+            self.invisibleRootItem().removeRows(0, self.rowCount())
+            self.setColumnCount(len(COLUMNS))
+            self._refresh_warnings(emit=False)
+            self._refresh_values(None, emit=False)
+            root = self.invisibleRootItem()
+            for i, ing in enumerate(self._recipe.ingredients):
+                root.appendRow(self._ingredient_row(i, ing))
+        finally:
+            self.blockSignals(False)
+        self.endResetModel()
+
+    def _cells(self, i: int, j: int) -> list[QStandardItem]:
+        head = self.item(i, 0)
+        return [head.child(j, c) for c in range(len(COLUMNS))]
 
     # ------------------------------------------------------------ following
     def _on_curves(self, event: CurvesChanged) -> None:
@@ -277,97 +280,110 @@ class RecipeModel(QAbstractItemModel):
         pending, self._pending = self._pending, set()
         self._refresh_values(pending)
 
-    def _refresh_values(self, avars: set[str] | None) -> None:
+    def _refresh_values(self, avars: set[str] | None, *, emit: bool = True) -> None:
         doc = self.document
         wanted = [t.avar for ing in self._recipe.ingredients for t in ing.targets
                   if avars is None or t.avar in avars]
         if not wanted:
             return
         values = doc.display_sample(wanted, [float(doc.frame)])[:, 0]
-        changed = False
-        for avar, v in zip(wanted, values.tolist(), strict=True):
-            if self._values.get(avar) != v:
-                self._values[avar] = v
-                changed = True
-        if changed:
-            self._column_changed(COL_VALUE, {a for a in wanted})
-
-    def _column_changed(self, col: int, avars: set[str] | None = None) -> None:
+        self._values.update(zip(wanted, values.tolist(), strict=True))
+        if not emit:
+            return
         for i, ing in enumerate(self._recipe.ingredients):
-            rows = [j for j, t in enumerate(ing.targets) if avars is None or t.avar in avars]
-            if rows:
-                parent = self.index(i, 0)
-                self.dataChanged.emit(self.index(min(rows), col, parent),
-                                      self.index(max(rows), col, parent),
-                                      [Qt.ItemDataRole.DisplayRole])
+            head = self.item(i, 0)
+            if head is None:
+                continue
+            for j, tgt in enumerate(ing.targets):
+                if avars is not None and tgt.avar not in avars:
+                    continue
+                cell = head.child(j, COL_VALUE)
+                text = f"{self._values[tgt.avar]:.2f}"
+                if cell is not None and cell.text() != text:
+                    cell.setText(text)
 
-    def _refresh_warnings(self) -> None:
+    def _refresh_warnings(self, *, emit: bool = True) -> None:
         new = {}
         for i, ing in enumerate(self._recipe.ingredients):
             text = cutoff_warning(self.document, ing)
             if text is not None:
                 new[i] = text
-        if new != self._warnings:
-            self._warnings = new
-            n = len(self._recipe.ingredients)
-            if n:
-                self.dataChanged.emit(self.index(0, 0), self.index(n - 1, len(COLUMNS) - 1))
+        if new == self._warnings:
+            return
+        self._warnings = new
+        if emit:
+            for i, ing in enumerate(self._recipe.ingredients):
+                head = self.item(i, 0)
+                if head is not None:
+                    self._style_ingredient(head, i, ing)
+                    # The header widget reads the warning: tell it.
+                    index = head.index()
+                    self.dataChanged.emit(index, index)
 
     def _sync(self) -> None:
         """Bring the rows to the document's recipe with the fewest row signals."""
         old, new = self._recipe, self.document.recipe
         names = _one_changed([g.name for g in old.ingredients], [g.name for g in new.ingredients])
         if names is None:
-            self.beginResetModel()
             self._recipe = new
-            self.endResetModel()
-        elif names[0] == "insert":
-            k = names[1]
-            self.beginInsertRows(QModelIndex(), k, k)
+            self._build_all()
+            return
+        kind, k = names
+        if kind == "insert":
             self._recipe = new
-            self.endInsertRows()
-        elif names[0] == "remove":
-            k = names[1]
-            self.beginRemoveRows(QModelIndex(), k, k)
+            self._refresh_values(None, emit=False)
+            self.invisibleRootItem().insertRow(k, self._ingredient_row(k, new.ingredients[k]))
+        elif kind == "remove":
             self._recipe = new
-            self.endRemoveRows()
-        else:
-            self._sync_targets(old, new)
+            self.invisibleRootItem().removeRow(k)
+        elif not self._sync_targets(old, new):
+            self._recipe = new
+            self._build_all()
+            return
+        self._recipe = new
         self._refresh_warnings()
         self._refresh_values(None)
-        if names is not None:
-            n = len(new.ingredients)
-            if n:
-                self.dataChanged.emit(self.index(0, 0), self.index(n - 1, len(COLUMNS) - 1))
-                for i in range(n):
-                    parent = self.index(i, 0)
-                    m = self.rowCount(parent)
-                    if m:
-                        self.dataChanged.emit(self.index(0, 0, parent),
-                                              self.index(m - 1, len(COLUMNS) - 1, parent))
+        self._refresh_cells()
 
-    def _sync_targets(self, old: Recipe, new: Recipe) -> None:
-        """Same ingredients: insert or remove the target rows that changed, else reset."""
+    def _sync_targets(self, old: Recipe, new: Recipe) -> bool:
+        """Same ingredients: insert or remove the one target row that changed; False when
+        more changed than that."""
         changes = []
         for i, (a, b) in enumerate(zip(old.ingredients, new.ingredients, strict=True)):
             diff = _one_changed([t.avar for t in a.targets], [t.avar for t in b.targets])
             if diff is None:
-                changes = None
-                break
-            changes.append((i, diff))
-        if changes is None or sum(d[0] != "same" for _, d in changes) > 1:
-            self.beginResetModel()
-            self._recipe = new
-            self.endResetModel()
-            return
-        for i, (kind, k) in changes:
-            parent = self.index(i, 0)
-            if kind == "insert":
-                self.beginInsertRows(parent, k, k)
-                self._recipe = new
-                self.endInsertRows()
-            elif kind == "remove":
-                self.beginRemoveRows(parent, k, k)
-                self._recipe = new
-                self.endRemoveRows()
+                return False
+            if diff[0] != "same":
+                changes.append((i, diff))
+        if len(changes) > 1:
+            return False
         self._recipe = new
+        for i, (kind, k) in changes:
+            head = self.item(i, 0)
+            if kind == "insert":
+                head.insertRow(k, self._target_row(new.ingredients[i], k))
+            else:
+                head.removeRow(k)
+        return True
+
+    def _refresh_cells(self) -> None:
+        """Every cell's text from the recipe (setters fire only where something changed)."""
+        for i, ing in enumerate(self._recipe.ingredients):
+            head = self.item(i, 0)
+            if head is None:
+                continue
+            self._style_ingredient(head, i, ing)
+            if head.data(Qt.ItemDataRole.AccessibleTextRole) != ing.name:
+                head.setData(ing.name, Qt.ItemDataRole.AccessibleTextRole)
+            for j in range(len(ing.targets)):
+                self._fill_target(self._cells(i, j), ing, j)
+            # The header widget (name, source, filter) reads the ingredient: tell it.
+            index = head.index()
+            self.dataChanged.emit(index, index)
+
+
+_ENABLED = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
+_DOT_ROLE = Qt.ItemDataRole.UserRole + 2
+_HEADER_TIPS = ("Target avar", "Value scale (Shift/Ctrl-select rows to edit many; type +=2 or "
+                "*1.1 for relative changes)", "Value offset", "Time shift in frames",
+                "How well extraction fitted the example", "The target's value at the current frame")

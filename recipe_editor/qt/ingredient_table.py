@@ -85,7 +85,7 @@ from recipe_editor.qt.ingredient_model import (
     FIELD_COLUMNS,
     FIELD_FORMAT,
     FIELDS,
-    ROW_ROLE,
+    VALUE_ROLE,
     RecipeModel,
 )
 from recipe_editor.qt.spinner import Spinner
@@ -339,7 +339,7 @@ class _Delegate(QStyledItemDelegate):
 
     def createEditor(self, parent: QWidget, option: QStyleOptionViewItem,
                      index: QModelIndex | QPersistentModelIndex) -> QWidget:
-        i, j = index.data(ROW_ROLE)
+        i, j = self.table.model.row_of(index)
         if j < 0:
             header = IngredientHeader(parent)
             self.table._connect_header(header, QPersistentModelIndex(index))
@@ -356,7 +356,7 @@ class _Delegate(QStyledItemDelegate):
         return box
 
     def setEditorData(self, editor: QWidget, index: QModelIndex | QPersistentModelIndex) -> None:
-        i, j = index.data(ROW_ROLE)
+        i, j = self.table.model.row_of(index)
         recipe = self.table.model.recipe
         if i >= len(recipe.ingredients):
             return
@@ -903,7 +903,7 @@ class IngredientTable(QWidget):
         if self._spin_widget is box:
             self.commit_pending()
         if self._editor_index is not None and self._editor_index.isValid():
-            box.start(float(self._editor_index.data(Qt.ItemDataRole.EditRole)))
+            box.start(float(self._editor_index.data(VALUE_ROLE)))
 
     def _apply_in_spin(self, bases: dict[tuple[int, int], float], field: str,
                        change: Callable[[tuple[int, int], float], float]) -> bool:

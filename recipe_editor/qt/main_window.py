@@ -52,7 +52,7 @@ SHOT_FILTER = ("Shots (*.json *.usda *.usdc *.usd);;Shot JSON (*.json);;"
 RECIPE_FILTER = "Recipes (*.json)"
 EXPORT_FILTER = "Shot JSON (*.json);;OpenUSD text (*.usda);;OpenUSD binary (*.usdc *.usd)"
 #: Bumped when the dock layout changes shape, so an old saved layout is not restored onto it.
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2
 DEFAULT_SIZE = (1600, 900)
 #: Seconds after the last edit before the crash-recovery copy is written.
 RECOVERY_DELAY_MS = 3000
