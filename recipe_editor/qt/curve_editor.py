@@ -36,7 +36,7 @@ from recipe_editor.core.spline import Interp, Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, StructureChanged
 from recipe_editor.qt import theme
-from recipe_editor.qt.curve_fields import KeyFields
+from recipe_editor.qt.curve_fields import KeyFields, source_knots
 from recipe_editor.qt.curve_interaction import PICK_RADIUS, CurveInteraction
 from recipe_editor.qt.curve_items import CurveItem, Markers, PlotWidget, swatch
 from recipe_editor.qt.key_commands import KeyCommands
@@ -61,7 +61,7 @@ MAX_SAMPLES = 4000
 _ROLE_AVAR = Qt.ItemDataRole.UserRole
 
 
-class CurveEditor(KeyCommands, QWidget):
+class CurveEditor(QWidget):
     """The curve editor for one document; see the module docstring for the interaction."""
 
     #: The selected knot changed (or moved): read it with :meth:`selected_knot_info`.
@@ -92,7 +92,6 @@ class CurveEditor(KeyCommands, QWidget):
         #: selection's first key).  The value pivot is the first selected key's value.
         self.pivot = "frame"
         self._broken: set[tuple[str, float]] = set()
-        self._clipboard: list[tuple[str, tuple[Knot, ...]]] = []
         self._hidden: set[str] = set()
         self._curves: dict[str, CurveItem] = {}
         self._knots: dict[str, Markers] = {}
@@ -206,6 +205,8 @@ class CurveEditor(KeyCommands, QWidget):
         self.view_box.sigResized.connect(lambda *_: self._update_grid())
 
         self.interaction = CurveInteraction(self)
+        #: What the Key menu and the key shortcuts do to the selection.
+        self.commands = KeyCommands(self)
         self.plot.installEventFilter(self)
         self.plot.viewport().setMouseTracking(True)
         self.plot.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
@@ -256,7 +257,7 @@ class CurveEditor(KeyCommands, QWidget):
         if self._selected is None:
             return None
         avar, i = self._selected
-        k = self.document.curve(avar).knots[i]
+        k = source_knots(self.document, avar)[i]
         return avar, i, k.time, k.value
 
     def select_knot(self, avar: str | None, index: int | None = None) -> None:
@@ -369,7 +370,7 @@ class CurveEditor(KeyCommands, QWidget):
 
     def knot_viewport_pos(self, avar: str, index: int) -> QPoint:
         """Viewport pixel of knot ``index`` of ``avar``."""
-        k = self.document.curve(avar).knots[index]
+        k = source_knots(self.document, avar)[index]
         return self.view_to_viewport(k.time, k.value)
 
     def tangent_viewport_pos(self, side: str) -> QPoint | None:
@@ -413,7 +414,7 @@ class CurveEditor(KeyCommands, QWidget):
         """F: fit the view to the selected keys, else the selected curve, else everything."""
         if self._keys:
             pts = [(k.time, k.value) for a, i in self._keys
-                   for k in (self.document.curve(a).knots[i],)]
+                   for k in (source_knots(self.document, a)[i],)]
             ts, vs = [p[0] for p in pts], [p[1] for p in pts]
             t0, t1, v0, v1 = min(ts), max(ts), min(vs), max(vs)
             if t1 - t0 < 4.0:
@@ -708,7 +709,7 @@ class CurveEditor(KeyCommands, QWidget):
             self._tangent_ends.setData([], [])
             self._tangent_points = {}
             return
-        pts = [self.document.curve(a).knots[i] for a, i in self._keys]
+        pts = [source_knots(self.document, a)[i] for a, i in self._keys]
         self._selected_knot_item.setData([k.time for k in pts], [k.value for k in pts])
         self._update_tangents()
 
@@ -716,7 +717,7 @@ class CurveEditor(KeyCommands, QWidget):
         if self._selected is None:
             return
         avar, i = self._selected
-        knots = self.document.curve(avar).knots
+        knots = source_knots(self.document, avar)
         k = knots[i]
         # Handles of a fixed on-screen length (as Maya draws them): grabbable at any zoom.
         tr = self.viewport_transform()
@@ -814,18 +815,18 @@ class CurveEditor(KeyCommands, QWidget):
         keys = self.selected_keys()
         if not keys:
             return float(self.document.frame), 0.0
-        first = min((self.document.curve(a).knots[i] for a, i in keys), key=lambda k: k.time)
+        first = min((source_knots(self.document, a)[i] for a, i in keys), key=lambda k: k.time)
         t = float(self.document.frame) if self.pivot == "frame" else first.time
         return t, first.value
 
     def is_broken(self, avar: str, i: int) -> bool:
         """A knot whose tangent sides move apart: broken on purpose, or already different."""
-        k = self.document.curve(avar).knots[i]
+        k = source_knots(self.document, avar)[i]
         return k.pre_tan_slope != k.post_tan_slope or (avar, k.time) in self._broken
 
     def set_broken(self, avar: str, i: int, broken: bool) -> None:
         """Mark knot ``i`` of ``avar`` broken (its sides move apart) or not."""
-        t = self.document.curve(avar).knots[i].time
+        t = source_knots(self.document, avar)[i].time
         if broken:
             self._broken.add((avar, t))
         else:
@@ -833,7 +834,7 @@ class CurveEditor(KeyCommands, QWidget):
 
     def default_width(self, avar: str, i: int, side: str) -> float:
         """A third of the segment on ``side`` of knot ``i`` (for a zero-width tangent)."""
-        knots: tuple[Knot, ...] = self.document.curve(avar).knots
+        knots: tuple[Knot, ...] = source_knots(self.document, avar)
         j = i - 1 if side == "pre" else i + 1
         if not 0 <= j < len(knots):
             return 1.0
@@ -849,9 +850,9 @@ class CurveEditor(KeyCommands, QWidget):
     def eventFilter(self, obj: QObject, event: QEvent) -> bool:
         if obj is self.plot and event.type() == QEvent.Type.KeyPress:
             assert isinstance(event, QKeyEvent)
-            step = _NUDGES.get(event.key())
+            step = _NUDGES.get(Qt.Key(event.key()))
             if step is not None and self.selected_keys() and not self.dragging:
-                self.nudge(*step)
+                self.commands.nudge(*step)
                 return True
             return False
         if obj is self.legend and event.type() == QEvent.Type.ShortcutOverride:

@@ -14,6 +14,7 @@ from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QPalette
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QWidget
 
+from recipe_editor.core.spline import Knot, Spline
 from recipe_editor.model.document import Document, Spin
 from recipe_editor.qt import theme
 from recipe_editor.qt.spinner import Spinner
@@ -39,6 +40,14 @@ def _key_spin(parent: QWidget, name: str, what: str, decimals: int, suffix: str,
     box.setEnabled(False)
     box.setToolTip(f"The selected knot's {what}: type, spin or wheel (one undo step)")
     return box
+
+
+def source_knots(document: Document, avar: str) -> tuple[Knot, ...]:
+    """The knots of ``avar``'s spline (``ValueError`` for a baked avar: it has none)."""
+    curve = document.curve(avar)
+    if not isinstance(curve, Spline):
+        raise ValueError(f"{avar} is baked (time samples), it has no knots")
+    return curve.knots
 
 
 def end_open_session(document: Document) -> None:
@@ -111,7 +120,7 @@ class KeyFields(QWidget):
                     box.setValue(box.minimum())  # shows the special value: blank
                 return
             avar, i = sel
-            k = self.document.curve(avar).knots[i]
+            k = source_knots(self.document, avar)[i]
             self.key_name.setText(f"{avar}  knot {i}")
             # A box being typed into keeps what is typed.
             if not (self.key_time.hasFocus() and self._session is not None):

@@ -27,7 +27,7 @@ from recipe_editor.core.spline import Knot, Spline
 from recipe_editor.model.document import Spin
 from recipe_editor.model.keys import KEY_GAP, move_keys, scale_keys
 from recipe_editor.qt import theme
-from recipe_editor.qt.curve_fields import end_open_session
+from recipe_editor.qt.curve_fields import end_open_session, source_knots
 
 if TYPE_CHECKING:
     from recipe_editor.qt.curve_editor import CurveEditor
@@ -183,7 +183,7 @@ class CurveInteraction(QObject):
         return None
 
     def _pixels_to_key(self, pos: QPointF, key: Key) -> float:
-        k = self.editor.document.curve(key[0]).knots[key[1]]
+        k = source_knots(self.editor.document, key[0])[key[1]]
         p = self.editor.viewport_transform().map(QPointF(k.time, k.value))
         return math.hypot(p.x() - pos.x(), p.y() - pos.y())
 
@@ -255,7 +255,7 @@ class CurveInteraction(QObject):
             side = None
         if side is not None and primary is not None:
             avar, i = primary
-            knot = editor.document.curve(avar).knots[i]
+            knot = source_knots(editor.document, avar)[i]
             tx, ty = editor.tangent_points()[side]
             self._begin(Press("tangent", pos, avar, i, side, knot, (tx - t, ty - v)))
             return True
@@ -284,14 +284,14 @@ class CurveInteraction(QObject):
             keys = {key}
         editor.set_key_selection(keys, primary=key)
         t, v = editor.viewport_to_view(pos)
-        knot = editor.document.curve(avar).knots[i]
+        knot = source_knots(editor.document, avar)[i]
         press = Press("keys", pos, avar, i, knot=knot,
                       offset=(knot.time - t, knot.value - v), modifiers=mods,
                       scale=self.scale_tool)
         for a, j in editor.selected_keys():
             press.selection.setdefault(a, []).append(j)
         for a in press.selection:
-            press.start[a] = editor.document.curve(a).knots
+            press.start[a] = source_knots(editor.document, a)
         press.pivot = editor.scale_pivot()
         self._begin(press)
 
@@ -317,7 +317,7 @@ class CurveInteraction(QObject):
         if avar is None or not editor.document.is_editable(avar):
             return True
         t, v = editor.viewport_to_view(pos)
-        editor.add_key(avar, t, None if on_curve else v)
+        editor.commands.add_key(avar, t, None if on_curve else v)
         return True
 
     # ----------------------------------------------------------------- drags
@@ -387,7 +387,7 @@ class CurveInteraction(QObject):
         doc = self.editor.document
         try:
             for avar, knots in new.items():
-                if doc.curve(avar).knots != knots:
+                if source_knots(doc, avar) != knots:
                     doc.set_knots(avar, knots)
         except ValueError as exc:
             self.editor.message.emit(str(exc))

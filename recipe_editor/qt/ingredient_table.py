@@ -185,7 +185,7 @@ class FieldSpinner(Spinner):
             text = text[: -len(suffix.strip())]
         return text.strip()
 
-    def validate(self, text: str, pos: int) -> object:
+    def validate(self, text: str, pos: int) -> tuple[QValidator.State, str, int]:
         bare = self._bare(text)
         if _EXPR.match(bare):
             return QValidator.State.Acceptable, text, pos
@@ -307,8 +307,10 @@ class IngredientHeader(QWidget):
         """Show ``ingredient`` (signals blocked; each setter only on a real change)."""
         names = avars if ingredient.source in avars else [*avars, ingredient.source]
         if [self.source.itemText(k) for k in range(self.source.count())] != names:
-            _set_blocked(self.source, lambda n: (self.source.clear(), self.source.addItems(n)),
-                         names)
+            was = self.source.blockSignals(True)
+            self.source.clear()
+            self.source.addItems(names)
+            self.source.blockSignals(was)
         if not self.name.hasFocus() and self.name.text() != ingredient.name:
             _set_blocked(self.name, self.name.setText, ingredient.name)
         if self.source.currentText() != ingredient.source:
@@ -565,7 +567,7 @@ class IngredientTable(QWidget):
         """The spin box editing ``field`` (``"scale"``, ``"offset"`` or ``"shift"``) of a
         target, opened on that cell (closing another cell's) if it is not open."""
         index = self.index(ingredient, target, FIELD_COLUMNS[field])
-        if self._editor_index is None or QModelIndex(self._editor_index) != index:
+        if self._editor_index is None or self._editor_index != QPersistentModelIndex(index):
             self._close_editor()
             if (ingredient, target) in self.selected_targets():
                 # Keep a multi-row selection: only the current cell moves.

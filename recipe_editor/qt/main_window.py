@@ -223,7 +223,7 @@ class MainWindow(QMainWindow):
             c("&Edit", "delete", "&Delete Keys", self.delete_selected, ("Del",),
               "Delete the selected keys (in the table: the selected row)", window_only=True,
               separator_before=True),
-            c("&Edit", "copy", "&Copy Keys", self.curve_editor.copy_keys, (std.Copy,),
+            c("&Edit", "copy", "&Copy Keys", self.curve_editor.commands.copy_keys, (std.Copy,),
               "Copy the selected keys", window_only=True),
             c("&Edit", "paste", "&Paste Keys", self.paste_keys, (std.Paste,),
               "Paste the copied keys at the current frame (one undo step)", window_only=True),
@@ -236,7 +236,7 @@ class MainWindow(QMainWindow):
               "Dragging, adding and scaling keys land on whole frames", checkable=True,
               checked=True, separator_before=True),
             c("&Key", "snap_selection", "Snap Selection to Frames",
-              lambda: self._key_command(self.curve_editor.snap_selection), (),
+              lambda: self._key_command(self.curve_editor.commands.snap_selection), (),
               "Move the selected keys to their nearest whole frames"),
             c("&Key", "move_tool", "&Move Keys Tool", lambda: self.set_key_tool("move"), ("W",),
               "Dragging selected keys moves them", window_only=True, checkable=True,
@@ -261,10 +261,10 @@ class MainWindow(QMainWindow):
             c("&Key", "flat_tangents", "&Flat Tangents", self.flatten_selected, ("Alt+5",),
               "Zero slope on both sides of the selected keys"),
             c("&Key", "break_tangents", "&Break Tangents",
-              lambda: self._key_command(self.curve_editor.break_tangents), ("Alt+6",),
+              lambda: self._key_command(self.curve_editor.commands.break_tangents), ("Alt+6",),
               "Each side of the selected keys' tangents moves alone"),
             c("&Key", "unify_tangents", "&Unify Tangents",
-              lambda: self._key_command(self.curve_editor.unify_tangents), ("Alt+7",),
+              lambda: self._key_command(self.curve_editor.commands.unify_tangents), ("Alt+7",),
               "Both sides of the selected keys take one slope and move together"),
             c("&View", "frame_selection", "&Frame Selection", self.curve_editor.frame_selection,
               ("F",), "Fit the curve editor to the selected keys or curve (else everything)",
@@ -523,7 +523,7 @@ class MainWindow(QMainWindow):
             self.ingredient_table.remove_action.trigger()
             return
         self.commit_pending()
-        self.curve_editor.delete_selected_knot()
+        self.curve_editor.commands.delete_selected_knot()
 
     def _key_command(self, command: Callable[[], object]) -> None:
         self.commit_pending()
@@ -531,23 +531,23 @@ class MainWindow(QMainWindow):
 
     def set_selected_interp(self, interp: Interp) -> None:
         """Interpolation of the segments after the selected keys (one undo step)."""
-        self._key_command(lambda: self.curve_editor.set_selection_interp(interp))
+        self._key_command(lambda: self.curve_editor.commands.set_selection_interp(interp))
 
     def auto_ease_selected(self) -> None:
         """Ts's auto-ease tangents on the selected keys (one undo step)."""
-        self._key_command(lambda: self.curve_editor.set_selection_tangents("auto"))
+        self._key_command(lambda: self.curve_editor.commands.set_selection_tangents("auto"))
 
     def flatten_selected(self) -> None:
         """Zero both tangent slopes of the selected keys (one undo step)."""
-        self._key_command(lambda: self.curve_editor.set_selection_tangents("flat"))
+        self._key_command(lambda: self.curve_editor.commands.set_selection_tangents("flat"))
 
     def insert_key(self) -> None:
         """S: a key at the current frame on the selected source curve."""
-        self._key_command(self.curve_editor.insert_key_at_frame)
+        self._key_command(self.curve_editor.commands.insert_key_at_frame)
 
     def paste_keys(self) -> None:
         """Ctrl+V: the copied keys at the current frame."""
-        self._key_command(self.curve_editor.paste_keys)
+        self._key_command(self.curve_editor.commands.paste_keys)
 
     def toggle_snap(self) -> None:
         """Key > Snap to Frames follows its check mark."""

@@ -63,6 +63,6 @@ class ScaleKeysDialog(QDialog):
     def accept(self) -> None:
         """Scale the selection as the fields say, then close."""
         self.editor.pivot = str(self.pivot.currentData())
-        self.editor.scale_selection(self.time_scale.value() / 100.0,
+        self.editor.commands.scale_selection(self.time_scale.value() / 100.0,
                                     self.value_scale.value() / 100.0)
         super().accept()
