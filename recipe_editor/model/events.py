@@ -28,35 +28,34 @@ def _check_phase(phase: object) -> None:
 
 
 @dataclass(frozen=True, slots=True)
-class CurvesChanged:
-    """Curves changed: ``avars`` names every avar whose curve changed, ``ingredients``
-    every ingredient that was re-applied, by name.  ``phase`` is ``"changing"`` inside a
-    drag or spin, ``"changed"`` at its end, else None; ``elapsed_ms`` runs from the edit
-    call to this event."""
+class _CurveEvent:
+    """Fields shared by the two events that change curves."""
 
     avars: tuple[str, ...] = ()
     ingredients: tuple[str, ...] = ()
     phase: Phase | None = None
     elapsed_ms: float = 0.0
-    kind: ClassVar[str] = "evaluated"
 
     def __post_init__(self) -> None:
         _check_phase(self.phase)
 
 
 @dataclass(frozen=True, slots=True)
-class StructureChanged:
+class CurvesChanged(_CurveEvent):
+    """Curves changed: ``avars`` names every avar whose curve changed, ``ingredients``
+    every ingredient that was re-applied, by name.  ``phase`` is ``"changing"`` inside a
+    drag or spin, ``"changed"`` at its end, else None; ``elapsed_ms`` runs from the edit
+    call to this event."""
+
+    kind: ClassVar[str] = "evaluated"
+
+
+@dataclass(frozen=True, slots=True)
+class StructureChanged(_CurveEvent):
     """Ingredients or targets added, removed or renamed, a source changed, a recipe set:
     views rebuild.  The fields say what was recomputed, as in :class:`CurvesChanged`."""
 
-    avars: tuple[str, ...] = ()
-    ingredients: tuple[str, ...] = ()
-    phase: Phase | None = None
-    elapsed_ms: float = 0.0
     kind: ClassVar[str] = "structure"
-
-    def __post_init__(self) -> None:
-        _check_phase(self.phase)
 
 
 @dataclass(frozen=True, slots=True)

@@ -269,7 +269,6 @@ class ChainView(QtWidgets.QWidget):
         if self._home is None or preset not in VIEW_PRESETS:
             return False
         position, focal, up, angle = self._home
-        cam = self.plotter.camera
         view_up = np.asarray(up, dtype=float)
         if preset == "home":
             eye = np.asarray(position, dtype=float)
@@ -283,13 +282,18 @@ class ChainView(QtWidgets.QWidget):
             if preset == "top":
                 # Looking straight down, "up" on screen is the way the chain runs.
                 view_up = along
-        cam.focal_point = tuple(focal)
-        cam.position = tuple(eye)
-        cam.up = tuple(view_up)
-        cam.view_angle = angle
-        self.plotter.renderer.ResetCameraClippingRange()
+        self._place_camera(eye, np.asarray(focal), view_up, angle)
         self._render_soon()
         return True
+
+    def _place_camera(self, position: np.ndarray, focal: np.ndarray, up: np.ndarray,
+                      angle: float) -> None:
+        cam = self.plotter.camera
+        cam.focal_point = tuple(focal)
+        cam.position = tuple(position)
+        cam.up = tuple(up)
+        cam.view_angle = angle
+        self.plotter.renderer.ResetCameraClippingRange()
 
     def _rig_for(self, document: Document) -> Rig | None:
         rig = getattr(document, "rig", None)
@@ -370,13 +374,7 @@ class ChainView(QtWidgets.QWidget):
         self._pose_stale = False
         self._set_label()
         self._home = camera
-        position, focal, up, angle = camera
-        cam = self.plotter.camera
-        cam.focal_point = tuple(focal)
-        cam.position = tuple(position)
-        cam.up = tuple(up)
-        cam.view_angle = angle
-        self.plotter.renderer.ResetCameraClippingRange()
+        self._place_camera(*camera)
         self._schedule()
 
     def _build(self, spec: sc.SceneSpec) -> None:

@@ -49,6 +49,11 @@ def _click(editor, i: int, mod=NOMOD) -> None:
     QTest.mouseClick(editor.plot.viewport(), LEFT, mod, editor.knot_viewport_pos(SOURCE, i))
 
 
+def _select(editor, keys) -> None:
+    """Click the first key, Shift+click the others."""
+    _select(editor, keys)
+
+
 def _move(widget, pos: QPoint, buttons=LEFT, modifiers=NOMOD) -> None:
     p = QPointF(pos)
     QApplication.sendEvent(widget, QMouseEvent(QEvent.Type.MouseMove, p, widget.mapToGlobal(p),
@@ -100,8 +105,7 @@ def test_dragging_ten_selected_keys_moves_them_all_live_as_one_step(window, qtbo
     vp = editor.plot.viewport()
     keys = _visible_keys(editor)[3:13]
     knots0 = doc.curve(SOURCE).knots
-    for n, i in enumerate(keys):
-        _click(editor, i, SHIFT if n else NOMOD)
+    _select(editor, keys)
     assert len(editor.selected_keys()) == 10
     target = doc.recipe.ingredients[0].targets[-1].avar
     target0 = editor.curve_data(target)[1]
@@ -130,8 +134,7 @@ def test_escape_cancels_a_many_key_drag_exactly(window, qtbot):
     vp = editor.plot.viewport()
     keys = _visible_keys(editor)[2:6]
     knots0 = doc.curve(SOURCE).knots
-    for n, i in enumerate(keys):
-        _click(editor, i, SHIFT if n else NOMOD)
+    _select(editor, keys)
     start = editor.knot_viewport_pos(SOURCE, keys[0])
     QTest.mousePress(vp, LEFT, NOMOD, start)
     _move(vp, start + QPoint(40, -30))
@@ -209,8 +212,7 @@ def test_the_scale_tool_scales_by_dragging_and_never_crosses(window, qtbot):
     vp = editor.plot.viewport()
     keys = _visible_keys(editor)[4:10]
     knots0 = doc.curve(SOURCE).knots
-    for n, i in enumerate(keys):
-        _click(editor, i, SHIFT if n else NOMOD)
+    _select(editor, keys)
     window.action_map["pivot_first"].trigger()
     _activate(window, qtbot)
     QTest.keyClick(editor.plot, Qt.Key.Key_R)
@@ -250,8 +252,7 @@ def test_insert_copy_paste_delete_and_nudge_by_keyboard(window, qtbot):
     doc.undo()
 
     keys = _visible_keys(editor)[2:5]
-    for n, i in enumerate(keys):
-        _click(editor, i, SHIFT if n else NOMOD)
+    _select(editor, keys)
     QTest.keyClick(editor.plot, Qt.Key.Key_C, CTRL)
     copied = [doc.curve(SOURCE).knots[i] for i in keys]
     from recipe_editor.model.keys import paste_keys
@@ -284,8 +285,7 @@ def test_break_and_unify_tangents_and_tangent_types_on_the_selection(window, qtb
     editor, doc = window.curve_editor, window.document
     vp = editor.plot.viewport()
     keys = _visible_keys(editor)[3:6]
-    for n, i in enumerate(keys):
-        _click(editor, i, SHIFT if n else NOMOD)
+    _select(editor, keys)
     window.action_map["interp_linear"].trigger()
     assert all(doc.curve(SOURCE).knots[i].next_interp == Interp.LINEAR for i in keys)
     assert doc.undo_text == "Set linear interpolation"
@@ -323,8 +323,7 @@ def test_f_frames_the_selection_a_frames_all_alt_and_middle_drag_pan(window, qtb
     editor = window.curve_editor
     _activate(window, qtbot)
     keys = _visible_keys(editor)[3:5]
-    for n, i in enumerate(keys):
-        _click(editor, i, SHIFT if n else NOMOD)
+    _select(editor, keys)
     QTest.keyClick(editor.plot, Qt.Key.Key_F)
     (x0, x1), _ = editor.view_box.viewRange()
     knots = editor.document.curve(SOURCE).knots

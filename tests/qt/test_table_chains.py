@@ -39,6 +39,15 @@ def _targets(doc):
     return doc.recipe.ingredients[0].targets
 
 
+def _type_into_cell(table, qtbot, j: int, column: int, text: str) -> None:
+    """Click target ``j``'s cell (the selection stays), type ``text`` and Return."""
+    QTest.mouseClick(table.tree.viewport(), LEFT, NOMOD, table.cell_rect(0, j, column).center())
+    box = table.open_spinner()
+    qtbot.waitUntil(lambda: box is not None and box.hasFocus(), timeout=2000)
+    QTest.keyClicks(box, text)
+    QTest.keyClick(box, Qt.Key.Key_Return)
+
+
 def test_shift_click_selects_a_run_and_ctrl_click_toggles(window, qtbot):
     table = window.ingredient_table
     _activate(window, qtbot)
@@ -57,11 +66,7 @@ def test_typing_a_value_on_several_rows_sets_them_all_in_one_step(window, qtbot)
     _click_row(table, 0)
     _click_row(table, 2, SHIFT)
     before = [t.scale for t in _targets(doc)]
-    QTest.mouseClick(table.tree.viewport(), LEFT, NOMOD, table.cell_rect(0, 1, COL_SCALE).center())
-    box = table.open_spinner()
-    qtbot.waitUntil(lambda: box is not None and box.hasFocus(), timeout=2000)
-    QTest.keyClicks(box, "0.8")
-    QTest.keyClick(box, Qt.Key.Key_Return)
+    _type_into_cell(table, qtbot, 1, COL_SCALE, "0.8")
     assert [t.scale for t in _targets(doc)][:3] == [0.8, 0.8, 0.8]
     assert [t.scale for t in _targets(doc)][3:] == before[3:]
     assert doc.undo_text == "Set scale of 3 targets"
@@ -75,22 +80,14 @@ def test_relative_entries_apply_to_each_row_from_its_own_value(window, qtbot):
     _click_row(table, 2)
     _click_row(table, 5, SHIFT)
     shifts = [t.shift for t in _targets(doc)]
-    QTest.mouseClick(table.tree.viewport(), LEFT, NOMOD, table.cell_rect(0, 3, COL_SHIFT).center())
-    box = table.open_spinner()
-    qtbot.waitUntil(lambda: box is not None and box.hasFocus(), timeout=2000)
-    QTest.keyClicks(box, "+=2")
-    QTest.keyClick(box, Qt.Key.Key_Return)
+    _type_into_cell(table, qtbot, 3, COL_SHIFT, "+=2")
     got = [t.shift for t in _targets(doc)]
     assert got[2:6] == pytest.approx([s + 2 for s in shifts[2:6]])
     assert got[:2] == shifts[:2] and got[6:] == shifts[6:]
     assert doc.undo_text == "Set shift of 4 targets"
 
     scales = [t.scale for t in _targets(doc)]
-    QTest.mouseClick(table.tree.viewport(), LEFT, NOMOD, table.cell_rect(0, 2, COL_SCALE).center())
-    box = table.open_spinner()
-    qtbot.waitUntil(lambda: box is not None and box.hasFocus(), timeout=2000)
-    QTest.keyClicks(box, "*1.1")
-    QTest.keyClick(box, Qt.Key.Key_Return)
+    _type_into_cell(table, qtbot, 2, COL_SCALE, "*1.1")
     assert [t.scale for t in _targets(doc)][2:6] == pytest.approx([s * 1.1 for s in scales[2:6]])
 
 
