@@ -241,8 +241,12 @@ class RecipeModel(QStandardItemModel):
             cells[COL_FIT].setToolTip("" if tgt.fit is None else
                                       f"r² {tgt.fit.r2:.4f}, rms {tgt.fit.rms:.4g}")
 
-    def _build_all(self) -> None:
+    def _build_all(self, recipe: Recipe | None = None) -> None:
+        """Every row anew (``recipe`` becomes the one shown, once the views heard that the
+        reset begins)."""
         self.beginResetModel()
+        if recipe is not None:
+            self._recipe = recipe
         self.blockSignals(True)
         try:
             # Inside this reset the rows go quietly (clear() would reset a second time).
@@ -325,8 +329,7 @@ class RecipeModel(QStandardItemModel):
         old, new = self._recipe, self.document.recipe
         names = _one_changed([g.name for g in old.ingredients], [g.name for g in new.ingredients])
         if names is None:
-            self._recipe = new
-            self._build_all()
+            self._build_all(new)
             return
         kind, k = names
         if kind == "insert":
@@ -337,8 +340,7 @@ class RecipeModel(QStandardItemModel):
             self._recipe = new
             self.invisibleRootItem().removeRow(k)
         elif not self._sync_targets(old, new):
-            self._recipe = new
-            self._build_all()
+            self._build_all(new)
             return
         self._recipe = new
         self._refresh_warnings()

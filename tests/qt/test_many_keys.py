@@ -51,7 +51,8 @@ def _click(editor, i: int, mod=NOMOD) -> None:
 
 def _select(editor, keys) -> None:
     """Click the first key, Shift+click the others."""
-    _select(editor, keys)
+    for n, i in enumerate(keys):
+        _click(editor, i, SHIFT if n else NOMOD)
 
 
 def _move(widget, pos: QPoint, buttons=LEFT, modifiers=NOMOD) -> None:
