@@ -29,7 +29,7 @@ from recipe_editor.core import recipe as _engine
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.sampling import SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline, evaluate_many
 from recipe_editor.model.events import (
     CurvesChanged,
     DirtyChanged,

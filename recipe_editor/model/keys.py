@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Sequence
 
-from recipe_editor.core.spline import Knot
+from recipe_editor.core.ts import Knot
 
 #: Frames kept between neighbouring knots by the editor's edits.
 KEY_GAP = 1.0
@@ -159,7 +159,7 @@ def insert_key(knots: Sequence[Knot], t: float) -> tuple[tuple[Knot, ...], int] 
     segment is split where it passes ``t`` (de Casteljau), its neighbours' handles
     shortened to match; a linear or held segment gets a knot on its line.  None outside
     the span or on an existing knot's time."""
-    from recipe_editor.core.spline import Interp
+    from recipe_editor.core.ts import Interp
 
     times = [k.time for k in knots]
     i = next((n for n in range(1, len(knots)) if times[n - 1] < t < times[n]), None)

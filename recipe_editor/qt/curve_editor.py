@@ -32,7 +32,7 @@ from PySide6.QtWidgets import (
 )
 
 from recipe_editor.core.shot import Avar
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, StructureChanged
 from recipe_editor.qt import theme

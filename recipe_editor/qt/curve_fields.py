@@ -14,7 +14,7 @@ from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QPalette
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QWidget
 
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document, Spin
 from recipe_editor.qt import theme
 from recipe_editor.qt.spinner import Spinner

@@ -23,7 +23,7 @@ from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, QRectF, Qt
 from PySide6.QtGui import QKeyEvent, QMouseEvent
 from PySide6.QtWidgets import QApplication, QGraphicsRectItem
 
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Spin
 from recipe_editor.model.keys import KEY_GAP, move_keys, scale_keys
 from recipe_editor.qt import theme

@@ -18,7 +18,7 @@ from PySide6.QtGui import QColor, QIcon, QPainter, QPixmap, QStandardItem, QStan
 
 from recipe_editor.core.recipe_types import Ingredient, Recipe
 from recipe_editor.core.shot import Avar
-from recipe_editor.core.spline import Spline
+from recipe_editor.core.ts import Spline
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, Subscription
 from recipe_editor.qt import theme
@@ -50,7 +50,7 @@ def dominant_period(curve: Avar, start: float, end: float) -> float | None:
     if isinstance(curve, Spline):
         if curve.knot_count < 3:
             return None
-        from recipe_editor.core.evaluate import evaluate
+        from recipe_editor.core.ts import evaluate
 
         t = np.linspace(start, end, max(int((end - start) * 4), 8) + 1)
         y = evaluate(curve, t)

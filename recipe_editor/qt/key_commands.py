@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 from recipe_editor.model.keys import (
     insert_key,
     move_keys,
@@ -197,7 +197,7 @@ class KeyCommands:
 
     def set_selection_tangents(self, kind: str) -> bool:
         """``"auto"`` (OpenUSD's auto-ease) or ``"flat"`` tangents on every selected key."""
-        from recipe_editor.core.evaluate import auto_tangents
+        from recipe_editor.core.ts import auto_tangents
 
         def change(knots: tuple[Knot, ...], sel: list[int]) -> tuple[Knot, ...]:
             out = list(knots)

@@ -34,7 +34,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from recipe_editor.core.spline import Interp
+from recipe_editor.core.ts import Interp
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, DocumentReplaced, StructureChanged

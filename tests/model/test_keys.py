@@ -8,8 +8,7 @@ import itertools
 import numpy as np
 import pytest
 
-from recipe_editor.core.evaluate import evaluate
-from recipe_editor.core.spline import Knot, Spline
+from recipe_editor.core.ts import Knot, Spline, evaluate
 from recipe_editor.model.keys import move_keys, paste_keys, scale_keys, snap_keys
 
 
@@ -90,7 +89,7 @@ def test_set_knots_is_one_step_and_refuses_disorder():
 
 
 def test_inserting_a_key_keeps_the_curve():
-    from recipe_editor.core.spline import Interp
+    from recipe_editor.core.ts import Interp
     from recipe_editor.io.shots import load_shot
     from recipe_editor.model.keys import insert_key
     from recipe_editor.resources import DEFAULT_SHOT

@@ -18,8 +18,7 @@ from PySide6.QtGui import QMouseEvent
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 
-from recipe_editor.core.evaluate import evaluate
-from recipe_editor.core.spline import Interp
+from recipe_editor.core.ts import Interp, evaluate
 
 pytestmark = pytest.mark.gui
 
