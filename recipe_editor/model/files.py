@@ -74,22 +74,22 @@ def with_recipe_reference(shot: Shot, shot_path: PathLike, recipe_path: PathLike
     return replace(shot, metadata=metadata)
 
 
-def load_document(shot_path: PathLike | None, recipe_path: PathLike | None = None) -> Document:
-    """A document from files: the shot (default: the bundled example), the given recipe or
-    the one the shot asks for (else an empty one), and the character's rig.
+def load_document(shot_path: PathLike | None, recipe_path: PathLike | None = None, *,
+                  clip: str | None = None) -> Document:
+    """A document from files: the shot (default: the bundled example; a character file's
+    ``clip``), the given recipe or the one the shot asks for (else an empty one), and the
+    rig the shot poses (``io.shots.load_shot_and_rig``).
 
     ``LoadError`` for unreadable files; ``ValueError`` when the recipe does not fit the shot.
     """
     from recipe_editor.io.recipe_json import load_recipe
-    from recipe_editor.io.rig_json import find_rig
-    from recipe_editor.io.shots import load_shot
+    from recipe_editor.io.shots import load_shot_and_rig
     from recipe_editor.resources import DEFAULT_SHOT
 
     shot_path = str(shot_path) if shot_path is not None else str(DEFAULT_SHOT)
-    shot = load_shot(shot_path)
+    shot, rig = load_shot_and_rig(shot_path, clip=clip)
     wanted = Path(recipe_path) if recipe_path is not None else recipe_for_shot(shot, shot_path)
     recipe = load_recipe(wanted) if wanted is not None else None
-    rig = find_rig(shot.character) if shot.character else None
     return Document(shot, recipe, rig, shot_path=shot_path,
                     recipe_path=str(wanted) if wanted is not None else None)
 
@@ -140,23 +140,22 @@ class SavedFiles:
             self.document.mark_saved()
 
     # ---------------------------------------------------------------- reading
-    def open_shot(self, path: PathLike) -> str | None:
-        """Open a shot, keeping the recipe when it fits, else the one the shot asks for, else
-        an empty one; returns a note for the user when the recipe had to go (else None).
-        ``LoadError`` (nothing changed) when the shot or its recipe cannot be read."""
+    def open_shot(self, path: PathLike, *, clip: str | None = None) -> str | None:
+        """Open a shot (a character file's ``clip``) and the rig it poses, keeping the recipe
+        when it fits, else the one the shot asks for, else an empty one; returns a note for
+        the user when the recipe had to go (else None).  ``LoadError`` (nothing changed)
+        when the shot, its rig or its recipe cannot be read."""
         from recipe_editor.io.recipe_json import load_recipe
-        from recipe_editor.io.rig_json import find_rig
-        from recipe_editor.io.shots import load_shot
+        from recipe_editor.io.shots import load_shot_and_rig
 
         path = str(path)
-        shot = load_shot(path)
+        shot, rig = load_shot_and_rig(path, clip=clip)
         wanted = recipe_for_shot(shot, path)
         recipe = load_recipe(wanted) if wanted is not None else None
         doc = self.document
         session = doc.session
         if session is not None:
             session.finish()
-        rig = find_rig(shot.character) if shot.character else None
         recipe_path = str(wanted) if wanted is not None else doc.recipe_path
         note = None
         try:

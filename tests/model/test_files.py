@@ -37,3 +37,21 @@ def test_opening_a_shot_brings_the_recipe_it_names_and_counts_as_saved(tmp_path)
     assert doc.recipe == load_recipe(DEFAULT_RECIPE) and not files.modified
     files.forget()
     assert files.modified
+
+
+def test_a_character_file_opens_with_its_own_rig(tmp_path) -> None:
+    bvh = tmp_path / "wave.bvh"
+    bvh.write_text("HIERARCHY\nROOT hips\n{\n  OFFSET 0 0 0\n"
+                   "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+                   "  JOINT arm\n  {\n    OFFSET 0 1 0\n"
+                   "    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+                   "    End Site\n    {\n      OFFSET 0 1 0\n    }\n  }\n}\n"
+                   "MOTION\nFrames: 3\nFrame Time: 0.04\n"
+                   "0 0 0 0 0 0 0 0 0\n0 0 0 10 0 0 20 0 0\n0 0 0 0 0 0 0 0 0\n",
+                   encoding="utf-8")
+    doc = load_document(bvh)
+    assert doc.rig is not None and [j.name for j in doc.rig.joints][:2] == ["hips", "arm"]
+    files = SavedFiles(load_document(None))
+    files.open_shot(bvh)
+    assert files.document.rig is not None and files.document.shot_path == str(bvh)
+    assert not files.modified
