@@ -3,7 +3,8 @@
 Opens the editor on the bundled example (fish swimming with turns, swim recipe) in a
 1600x900 window, presses on a source knot in the curve editor and drags it through 200
 real mouse-move events sent to the plot's viewport; then drags 10 selected keys the same
-way, and scales 30 selected keys in time with the scale tool (R) about the first.  Prints:
+way (the two drags alternate, half the moves at a time), and scales 30 selected keys in
+time with the scale tool (R) about the first.  Prints:
 
 - ``drag_curves_ms_median`` / ``drag_curves_ms_p95``: from sending one move event to the
   end of a forced synchronous repaint of the curve plot's and the ingredient table's
@@ -242,11 +243,27 @@ def run(moves: int, use_widgets: bool) -> int:
         f = 0.9 + 0.2 * math.sin(2 * math.pi * (i + 1) / 50)
         return QtCore.QPointF(pivot_x + (start.x() - pivot_x) * f, start.y())
 
-    runs = {"drag": _drag(app, curves, table, view, doc, [index], moves, wiggle)}
     # An editor without many-key selection (an older checkout) measures the single drag only.
     many_keys = hasattr(curves, "set_key_selection")
+    # The single and the 10-key drags alternate, half the moves at a time, so a burst of
+    # load on a shared machine weighs on both alike.
+    halves = [("drag", [index], wiggle, False), ("drag_10_keys", ten, wiggle, False)] * 2
+    if not many_keys:
+        halves = [h for h in halves if h[0] == "drag"]
+    runs: dict[str, dict[str, Any]] = {}
+    for name, keys, path, scale in halves:
+        r = _drag(app, curves, table, view, doc, keys, moves // 2, path, scale=scale)
+        if name in runs:
+            old = runs[name]
+            old["times"] += r["times"]
+            for k, v in r["parts"].items():
+                old["parts"][k] += v
+            old["renders"] += r["renders"]
+            old["wall"] += r["wall"]
+            old["fps"] = old["renders"] / old["wall"] if old["wall"] > 0 else 0.0
+        else:
+            runs[name] = r
     if many_keys:
-        runs["drag_10_keys"] = _drag(app, curves, table, view, doc, ten, moves, wiggle)
         runs["time_scale_30_keys"] = _drag(app, curves, table, view, doc, thirty, moves,
                                            retime, scale=True)
     bare = _bare_repaint_ms(curves, moves)
