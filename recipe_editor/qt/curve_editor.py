@@ -310,6 +310,10 @@ class CurveEditor(QWidget):
             self._highlighted = new
             self._restyle()
 
+    def highlighted_curves(self) -> set[str]:
+        """The curves drawn thicker (the table's selected targets)."""
+        return set(self._highlighted)
+
     def isolate_selected(self) -> bool:
         """Show only the selected curves (the selected curve, the legend's selected rows,
         the selected keys' curves and the table's highlighted targets); False if none."""

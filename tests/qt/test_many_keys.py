@@ -380,6 +380,6 @@ def test_selecting_target_rows_highlights_their_curves(window, qtbot):
     editor, table, doc = window.curve_editor, window.ingredient_table, window.document
     table.select_targets([(0, 1), (0, 3)])
     avars = {doc.recipe.ingredients[0].targets[j].avar for j in (1, 3)}
-    assert editor._highlighted == avars
+    assert editor.highlighted_curves() == avars  # drawn thicker
     assert editor.isolate_selected()
     assert {a for a in editor.shown_avars() if editor.is_curve_visible(a)} == avars
