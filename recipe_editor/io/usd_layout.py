@@ -2,9 +2,10 @@
 
 Every joint of the rig is an ``Xform`` prim, nested as the rig's hierarchy under the stage's
 default prim (the character, also an ``Xform``). Its local transform is
-``T(offset + t) * R_rest * Rz * Ry * Rx``, written as the xform ops
+``T(offset + t) * R_rest * Rz * Ry * Rx * S_rest``, written as the xform ops
 
-    xformOp:translate:rest, xformOp:translateX/Y/Z, xformOp:orient:rest, xformOp:rotateZ/Y/X
+    xformOp:translate:rest, xformOp:translateX/Y/Z, xformOp:orient:rest, xformOp:rotateZ/Y/X,
+    xformOp:scale:rest (only for a joint whose rest scale is not 1)
 
 where the channel ops are present only for the avars the shot has. A keyframed avar is its
 op's spline (knot for knot), a baked one its time samples, so any tool that evaluates
@@ -114,6 +115,8 @@ def write_joint_layout(stage: Any, root: Any, shot: Shot, rig: Rig) -> None:
                 if avar is not None and _is_op_avar(j, c, avar):
                     author_avar(adders[c](double).GetAttr(), avar)
                     handled.add(name)
+        if np.any(j.rest_scale != 1.0):
+            xf.AddScaleOp(double, "rest").Set(Gf.Vec3d(*j.rest_scale.tolist()))
         prim = xf.GetPrim()
         for name, avar in shot.avars.items():
             joint, _, attr = name.rpartition(".")

@@ -33,17 +33,22 @@ def _open(path: Path) -> Usd.Stage:
 
 
 def museum_rig() -> Rig:
-    """A chain through every museum joint with rest turns, offsets and all six channels; the
-    last joint animates rotations only, so its translation avars are plain attributes."""
+    """A chain through every museum joint with rest turns, offsets, some rest scales and all
+    six channels; the last joint animates rotations only, so its translation avars are plain
+    attributes."""
     names = list(MUSEUM)
     rng = np.random.default_rng(7)
     joints = []
     for i, name in enumerate(names):
         channels = ("rx", "ry", "rz") if i == len(names) - 1 else (
             "rx", "ry", "rz", "tx", "ty", "tz")
+        # A few joints carry a rest scale, as glTF nodes may (halves hold these exactly:
+        # UsdSkel stores scales as half3).
+        scale = (1.25, 0.75, 1.125) if i % 9 == 4 else (1.0, 1.0, 1.0)
         joints.append(Joint(name, names[i - 1] if i else None,
                             offset=rng.uniform(-0.5, 0.5, 3),
-                            rest_rotation=rng.uniform(-170.0, 170.0, 3), channels=channels))
+                            rest_rotation=rng.uniform(-170.0, 170.0, 3), channels=channels,
+                            rest_scale=scale))
     return Rig("museum", tuple(joints), character="fish")
 
 
@@ -137,7 +142,8 @@ def test_the_joint_layout_follows_the_spec(tmp_path: Path) -> None:
     assert curl.IsCustom() and curl.HasSpline()
     ty_joint = UsdGeom.Xformable(stage.GetPrimAtPath("/museum/" + "/".join(names[:5])))
     ops = [op.GetOpName() for op in ty_joint.GetOrderedXformOps()]
-    assert ops == ["xformOp:translate:rest", "xformOp:translateY", "xformOp:orient:rest"]
+    assert ops == ["xformOp:translate:rest", "xformOp:translateY", "xformOp:orient:rest",
+                   "xformOp:scale:rest"]
     last = stage.GetPrimAtPath("/museum/" + "/".join(names))
     assert last.GetAttribute("tx").IsCustom()  # the joint has no tx channel
     assert stage.GetPrimAtPath("/museum/mocap/Ear2_x002E_L").GetAttribute("rx").IsCustom()

@@ -77,3 +77,38 @@ def test_usdskel_poses_every_bundled_example(tmp_path: Path) -> None:
         write_usd(shot, p, layout="skel")
         err = _check(p, shot, rig)
         assert err < SKEL_TOL, (stem, err)
+
+
+def test_the_fox_mesh_is_bound_and_usdskel_skins_it_as_we_do(tmp_path: Path) -> None:
+    from pxr import Vt
+
+    from recipe_editor.core.rig import forward_kinematics
+    from recipe_editor.core.skinning import skin_points
+    from recipe_editor.io.character import clip_shot, read_character
+    from tests.io.test_gltf_write import FOX
+
+    character = read_character(FOX)
+    rig, skin = character.rig, character.rig.skin
+    assert skin is not None
+    shot = clip_shot(character, "Gallop")
+    p = tmp_path / "fox.usdc"
+    write_usd(shot, p, layout="skel", rig=rig)
+    stage = _open(p)
+    root = stage.GetDefaultPrim()
+    mesh = root.GetChild("Mesh")
+    assert mesh.HasAPI(UsdSkel.BindingAPI)
+    cache = UsdSkel.Cache()
+    cache.Populate(UsdSkel.Root(root), Usd.TraverseInstanceProxies())
+    skel_query = cache.GetSkelQuery(UsdSkel.Skeleton(root.GetChild("Skeleton")))
+    skinning = cache.GetSkinningQuery(mesh)
+    assert skinning.GetNumInfluencesPerComponent() == 4
+    size = float(np.linalg.norm(np.ptp(skin.points, axis=0)))
+    for frame in (0.0, 5.0, 11.0):
+        xforms = skel_query.ComputeSkinningTransforms(Usd.TimeCode(frame))
+        points = Vt.Vec3fArray(mesh.GetAttribute("points").Get())
+        assert skinning.ComputeSkinnedPoints(xforms, points, Usd.TimeCode(frame))
+        values = {n: shot.avars[n].eval(np.array([frame])) for n in shot.avars}
+        ours = skin_points(skin, forward_kinematics(rig, values)[0])
+        err = np.abs(np.array(points) - ours).max() / size
+        print(f"usdskel skinning frame {frame}: {err:.2e}")
+        assert err < SKEL_TOL, (frame, err)

@@ -14,12 +14,14 @@ Y_UP_TO_BLENDER = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 
 def blender_positions(python: Path, kind: str, path: Path, first: int, last: int,
-                      clip: str | None = None) -> dict:
+                      clip: str | None = None, fps: float | None = None) -> dict:
     """What Blender's ``kind`` importer makes of ``path``: the probe's JSON (see the probe)."""
     out = path.with_suffix(path.suffix + ".blender.json")
     cmd = [str(python), str(PROBE), kind, str(path), str(first), str(last), str(out)]
     if clip is not None:
         cmd.append(clip)
+        if fps is not None:
+            cmd.append(repr(float(fps)))
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=1200)
     assert result.returncode == 0, (result.stdout[-2000:], result.stderr[-4000:])
     return json.loads(out.read_text(encoding="utf-8"))

@@ -1,11 +1,13 @@
 """Run by Blender's own Python (the ``bpy`` venv of ``make test-blender``), never by ours.
 
-``python blender_probe.py KIND FILE FIRST LAST OUT.json [CLIP]`` imports FILE with Blender's
+``python blender_probe.py KIND FILE FIRST LAST OUT.json [CLIP [FPS]]`` imports FILE with Blender's
 importer (KIND ``usd`` or ``gltf``), steps the scene through frames FIRST..LAST and writes
 every imported object's (and every bone's) world position at each frame as JSON:
-``{"frames": [...], "up": ..., "nodes": {"a/b/c": [[x, y, z], ...]}}``, keyed by the
-names from the imported root down (Blender's ``.001`` renaming removed). For glTF, CLIP
-names the action the armature plays.
+``{"frames": [...], "nodes": {"a/b/c": [[x, y, z], ...]}, "bones": {name: [...]}}``:
+objects keyed by the names from the imported root down (Blender's ``.001`` renaming
+removed), bones as ``armature path//bone path`` in ``nodes`` and by name in ``bones``.
+For glTF, CLIP names the action every armature plays, and FPS is the scene's frame rate
+before the import (Blender's glTF importer keys seconds at the scene's rate).
 """
 
 from __future__ import annotations
@@ -54,6 +56,10 @@ def main() -> None:
     kind, path, first, last, out, *rest = sys.argv[1:]
     clip = rest[0] if rest else None
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    if len(rest) > 1:
+        fps = float(rest[1])
+        bpy.context.scene.render.fps = round(fps)
+        bpy.context.scene.render.fps_base = round(fps) / fps
     if kind == "usd":
         result = bpy.ops.wm.usd_import(filepath=path)
     elif kind == "gltf":
@@ -69,6 +75,7 @@ def main() -> None:
             _play(arm, clip)
     frames = list(range(int(first), int(last) + 1))
     nodes: dict[str, list[list[float]]] = {}
+    bones: dict[str, list[list[float]]] = {}
     for f in frames:
         scene.frame_set(f)
         # Background mode: transforms are current only after the depsgraph is updated.
@@ -79,9 +86,10 @@ def main() -> None:
             for pbone in arm.pose.bones:
                 head = arm.matrix_world @ pbone.head
                 nodes.setdefault(_bone_path(arm, pbone.bone), []).append(list(head))
+                bones.setdefault(pbone.name, []).append(list(head))
     with open(out, "w", encoding="utf-8") as fh:
         json.dump({"frames": frames, "fps": scene.render.fps / scene.render.fps_base,
-                   "nodes": nodes}, fh)
+                   "nodes": nodes, "bones": bones}, fh)
 
 
 main()

@@ -114,8 +114,24 @@ def test_blender_plays_the_usdskel_layout(blender_python: Path, tmp_path: Path,
         p = tmp_path / f"{stem}{suffix}"
         write_usd(shot, p, layout="skel")
         check_in_blender(blender_python, p, shot, rig, "skel")
-    rig = dataclasses.replace(museum_rig(), metadata={"up_axis": "Y"})
+    # Without the rig's non-uniform rest scales: a Blender armature cannot carry them through
+    # rotated child bones (the joint layout's objects can, above), it shears them otherwise.
+    museum = museum_rig()
+    rig = dataclasses.replace(museum, metadata={"up_axis": "Y"}, joints=tuple(
+        dataclasses.replace(j, rest_scale=np.ones(3)) for j in museum.joints))
     shot = museum_shot_on_rig().without_avar("mocap/Ear2.L.rx")
     p = tmp_path / f"museum{suffix}"
     write_usd(shot, p, layout="skel", rig=rig)
     check_in_blender(blender_python, p, shot, rig, "skel")
+
+
+@pytest.mark.parametrize("layout", ["joints", "skel"])
+def test_blender_imports_the_fox(blender_python: Path, tmp_path: Path, layout: str) -> None:
+    from recipe_editor.io.character import clip_shot, read_character
+    from tests.io.test_gltf_write import FOX
+
+    character = read_character(FOX)
+    shot = clip_shot(character, "Gallop")
+    p = tmp_path / f"fox_gallop_{layout}.usda"
+    write_usd(shot, p, layout=layout, rig=character.rig)
+    check_in_blender(blender_python, p, shot, character.rig, layout)
