@@ -46,10 +46,12 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("recipe", metavar="RECIPE")
     a.add_argument("shots", nargs="+", metavar="SHOT")
     a.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="output shot (.json, .usda, .usdc, .usd); "
-                   "a folder when several shots are given")
+                   help="output shot (.json, .usda, .usdc, .usd; .glb or .gltf for a "
+                   "shot from a glTF character); a folder when several shots are given")
     _usd_layout_option(a)
     _add_clip(a)
+    a.add_argument("--replace-clip", metavar="NAME",
+                   help="glTF output: overwrite the clip NAME instead of adding one")
 
     e = sub.add_parser("extract", help="extract a one-ingredient recipe from example shots")
     e.add_argument("shots", nargs="+", metavar="SHOT")
