@@ -22,10 +22,13 @@ time with the scale tool (R) about the first.  Prints:
   the 3D view, its frame period), so figures compare across machines.
 
 Uses the real main window (``recipe_editor.qt.main_window.MainWindow``); ``--widgets``
-measures the four editor widgets side by side instead.  Without a display it re-runs
-itself under ``xvfb-run``.
+measures the four editor widgets side by side instead.  ``--fox`` runs the same drags
+on a tail recipe of the Quaternius Fox (3,752 skinned vertices, 52 joints: its Eating
+clip imported with ``--keys reduce``, the recipe extracted from the clip) and also prints
+``skin_ms_per_pose``, the linear blend skinning of one pose (median of 200 poses).
+Without a display it re-runs itself under ``xvfb-run``.
 
-    .venv/bin/python benchmarks/bench_gui.py [--moves 200] [--widgets]
+    .venv/bin/python benchmarks/bench_gui.py [--moves 200] [--widgets] [--fox]
 """
 
 from __future__ import annotations
@@ -107,6 +110,49 @@ def _build_widgets(shot_path: str, recipe_path: str) -> tuple[Any, Any, Any, Any
     layout.addWidget(main, 1)
     layout.addWidget(timeline)
     return window, doc, curves, table, view
+
+
+def _fox_files(folder: str) -> tuple[str, str]:
+    """The Quaternius Fox's Eating clip as a shot of splines (with its rig beside it) and a
+    Tail2.rz -> Tail3..Tail8 recipe extracted from it, written into ``folder``."""
+    from pathlib import Path
+
+    from recipe_editor.cli import main as cli
+    from recipe_editor.core.extraction import extract_ingredient
+    from recipe_editor.core.recipe_types import Recipe
+    from recipe_editor.io.character import clip_shot, read_character
+    from recipe_editor.io.recipe_json import save_recipe
+
+    glb = Path(__file__).resolve().parents[1] / "tests" / "data" / "characters" / \
+        "quaternius_fox.glb"
+    shot_path = str(Path(folder) / "fox_eating.json")
+    if cli(["import", str(glb), "--clip", "Eating", "--keys", "reduce", "-o", shot_path]):
+        sys.exit("bench_gui: could not import the fox")
+    baked = clip_shot(read_character(glb), "Eating")
+    ing = extract_ingredient(baked, "Tail2.rz", [f"Tail{i}.rz" for i in range(3, 9)],
+                             name="tail").ingredient
+    recipe_path = str(Path(folder) / "fox_tail.json")
+    save_recipe(Recipe(name="fox_tail", character=baked.character, ingredients=(ing,)),
+                recipe_path)
+    return shot_path, recipe_path
+
+
+def _skin_ms(doc: Any) -> float:
+    """Median milliseconds of ``skin_points`` over 200 poses of the document's clip."""
+    from recipe_editor.core.rig import avar_names, forward_kinematics
+    from recipe_editor.core.skinning import skin_points
+
+    rig = doc.rig
+    names = [a for a in avar_names(rig) if a in set(doc.curves())]
+    frames = doc.shot.frames()
+    values = doc.sample(names, frames)
+    world = forward_kinematics(rig, {n: values[i] for i, n in enumerate(names)})
+    times = []
+    for k in range(200):
+        t0 = time.perf_counter()
+        skin_points(rig.skin, world[k % len(frames)])
+        times.append((time.perf_counter() - t0) * 1000.0)
+    return statistics.median(times)
 
 
 def _table_viewport(table: Any) -> Any:
@@ -204,7 +250,7 @@ def _drag(app: Any, curves: Any, table: Any, view: Any, doc: Any, keys: list[int
             "renders": renders, "wall": wall, "undo": undo, "source": source, "grab": grab}
 
 
-def run(moves: int, use_widgets: bool) -> int:
+def run(moves: int, use_widgets: bool, fox: bool = False) -> int:
     os.environ.setdefault("RECIPE_EDITOR_SETTINGS_DIR", tempfile.mkdtemp(prefix="bench_gui_"))
     from PySide6 import QtCore
 
@@ -213,7 +259,10 @@ def run(moves: int, use_widgets: bool) -> int:
 
     app = get_app([sys.argv[0]])
     build = _build_widgets if use_widgets else _build_main_window
-    window, doc, curves, table, view = build(str(DEFAULT_SHOT), str(DEFAULT_RECIPE))
+    shot_path, recipe_path = str(DEFAULT_SHOT), str(DEFAULT_RECIPE)
+    if fox:
+        shot_path, recipe_path = _fox_files(tempfile.mkdtemp(prefix="bench_gui_fox_"))
+    window, doc, curves, table, view = build(shot_path, recipe_path)
     window.resize(WIDTH, HEIGHT)
     window.show()
     deadline = time.perf_counter() + 10.0
@@ -307,6 +356,11 @@ def run(moves: int, use_widgets: bool) -> int:
     print(f"drag_3d_renders {single['renders']} in {single['wall'] * 1000:.0f} ms; 3D render "
           f"median {view.last_render_ms:.1f} ms (last), last pose update "
           f"{view.last_update_ms:.2f} ms, size {view.width()}x{view.height()}")
+    if doc.rig is not None and doc.rig.skin is not None:
+        print(f"character: {doc.rig.name}, {doc.rig.skin.vertex_count} skinned vertices, "
+              f"{len(doc.rig.joints)} joints")
+        print(f"skin_ms_per_pose: {_skin_ms(doc):.3f} (median of 200 poses; the drag's last "
+              f"pose {view.last_skin_ms:.3f})")
     p95 = figures["drag_curves_ms_p95"]
     ok = p95 <= TARGET_P95_MS and fps >= TARGET_FPS and many <= 1.5
     print(f"targets: p95 <= {TARGET_P95_MS:g} ms, 3D >= {TARGET_FPS:g} fps, 10-key drag "
@@ -322,9 +376,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--moves", type=int, default=200, help="mouse moves in the drag")
     parser.add_argument("--widgets", action="store_true",
                         help="measure the editor widgets without the main window")
+    parser.add_argument("--fox", action="store_true",
+                        help="drag a tail recipe's source on the skinned Quaternius Fox")
     args = parser.parse_args(argv)
     _ensure_display()
-    return run(args.moves, args.widgets)
+    return run(args.moves, args.widgets, args.fox)
 
 
 if __name__ == "__main__":

@@ -40,7 +40,7 @@ def _rerun_under_xvfb(args: argparse.Namespace) -> int | None:
     if args.shot:
         argv.append(str(args.shot))
     for flag, value in (("--recipe", args.recipe), ("--frame", args.frame),
-                        ("--screenshot", args.screenshot)):
+                        ("--screenshot", args.screenshot), ("--clip", args.clip)):
         if value is not None:
             argv.append(f"{flag}={value}")
     env = dict(os.environ, **{_UNDER_XVFB: "1"})
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     from recipe_editor.model.files import load_document
 
     try:
-        document = load_document(args.shot, args.recipe)
+        document = load_document(args.shot, args.recipe, clip=args.clip)
     except ValueError as exc:
         where = args.recipe or args.shot or "recipe"
         return fail_with_problems([Problem(str(where), "", str(exc))])

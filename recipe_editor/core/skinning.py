@@ -85,6 +85,12 @@ class Skin:
         """One more than the highest rig joint index the skin uses (0 without binds)."""
         return int(self.bind_joints.max()) + 1 if self.bind_joints.size else 0
 
+    def deforming_joints(self) -> np.ndarray:
+        """The rig joints that move some vertex (a weight > 0), sorted; IK targets and pole
+        nodes a file lists among its skin's joints but never weights are left out."""
+        used = np.unique(self.influences[self.weights > 0])
+        return np.unique(self.bind_joints[used])
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Skin):
             return NotImplemented

@@ -9,10 +9,12 @@ or written and marks the document saved only once both match.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
 from recipe_editor.core.recipe_types import Recipe
+from recipe_editor.core.rig import Rig
 from recipe_editor.core.shot import Shot
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.model.document import Document
@@ -76,9 +78,9 @@ def with_recipe_reference(shot: Shot, shot_path: PathLike, recipe_path: PathLike
 
 def load_document(shot_path: PathLike | None, recipe_path: PathLike | None = None, *,
                   clip: str | None = None) -> Document:
-    """A document from files: the shot (default: the bundled example; a character file's
-    ``clip``), the given recipe or the one the shot asks for (else an empty one), and the
-    rig the shot poses (``io.shots.load_shot_and_rig``).
+    """A document from files: the shot (default: the bundled example; ``clip`` of a character
+    file), the given recipe or the one the shot asks for (else an empty one), and the
+    character's rig (the file's own, the rig file the shot names beside it, or a bundled one).
 
     ``LoadError`` for unreadable files; ``ValueError`` when the recipe does not fit the shot.
     """
@@ -92,6 +94,30 @@ def load_document(shot_path: PathLike | None, recipe_path: PathLike | None = Non
     recipe = load_recipe(wanted) if wanted is not None else None
     return Document(shot, recipe, rig, shot_path=shot_path,
                     recipe_path=str(wanted) if wanted is not None else None)
+
+
+class OpenCancelled(Exception):
+    """The animator cancelled the choice of a character file's clip: nothing was opened."""
+
+
+def read_shot_and_rig(path: PathLike, clip: str | None = None,
+                      choose: Callable[[str, list[str]], str | None] | None = None
+                      ) -> tuple[Shot, Rig | None, bool]:
+    """The shot in ``path`` and its rig, and whether it is a clip of a character file (glTF,
+    BVH, UsdSkel). With no ``clip``, a character file of several clips asks ``choose(file
+    name, clip names)`` which (None: :class:`OpenCancelled`), else takes the first."""
+    from recipe_editor.io.character import clip_shot, read_character
+    from recipe_editor.io.shots import is_character_file, load_shot_and_rig
+
+    if not is_character_file(path):
+        shot, rig = load_shot_and_rig(path)
+        return shot, rig, False
+    character = read_character(path)
+    if clip is None and choose is not None and len(character.clips) > 1:
+        clip = choose(Path(path).name, character.clip_names)
+        if clip is None:
+            raise OpenCancelled(str(path))
+    return clip_shot(character, clip), character.rig, True
 
 
 class SavedFiles:
@@ -140,16 +166,18 @@ class SavedFiles:
             self.document.mark_saved()
 
     # ---------------------------------------------------------------- reading
-    def open_shot(self, path: PathLike, *, clip: str | None = None) -> str | None:
-        """Open a shot (a character file's ``clip``) and the rig it poses, keeping the recipe
-        when it fits, else the one the shot asks for, else an empty one; returns a note for
-        the user when the recipe had to go (else None).  ``LoadError`` (nothing changed)
-        when the shot, its rig or its recipe cannot be read."""
+    def open_shot(self, path: PathLike, *, clip: str | None = None,
+                  choose: Callable[[str, list[str]], str | None] | None = None) -> str | None:
+        """Open a shot, or a clip of a character file (see :func:`read_shot_and_rig`), keeping
+        the recipe when it fits, else the one the shot asks for, else an empty one; returns a
+        note for the user when the recipe had to go (else None). ``LoadError`` (nothing
+        changed) when the shot or its recipe cannot be read; :class:`OpenCancelled` when the
+        choice of a clip was cancelled. A clip is no file of its own: its ``shot_path`` is
+        None, so Save Shot asks where (never into the character file)."""
         from recipe_editor.io.recipe_json import load_recipe
-        from recipe_editor.io.shots import load_shot_and_rig
 
         path = str(path)
-        shot, rig = load_shot_and_rig(path, clip=clip)
+        shot, rig, character = read_shot_and_rig(path, clip, choose)
         wanted = recipe_for_shot(shot, path)
         recipe = load_recipe(wanted) if wanted is not None else None
         doc = self.document
@@ -157,14 +185,16 @@ class SavedFiles:
         if session is not None:
             session.finish()
         recipe_path = str(wanted) if wanted is not None else doc.recipe_path
+        shot_path = None if character else path
         note = None
         try:
             doc.replace(shot=shot, recipe=recipe if recipe is not None else doc.recipe, rig=rig,
-                        shot_path=path, recipe_path=recipe_path)
+                        shot_path=shot_path, recipe_path=recipe_path)
         except ValueError as exc:
             empty = Recipe(name="untitled", character=shot.character)
             try:
-                doc.replace(shot=shot, recipe=empty, rig=rig, shot_path=path, recipe_path=None)
+                doc.replace(shot=shot, recipe=empty, rig=rig, shot_path=shot_path,
+                            recipe_path=None)
             except ValueError:
                 raise LoadError([Problem(path, "", str(exc))]) from exc
             note = f"the recipe does not fit this shot ({exc}); started an empty one"

@@ -29,6 +29,7 @@ from vtkmodules.vtkRenderingUI import vtkGenericRenderWindowInteractor
 
 from recipe_editor.core.body import body_mesh
 from recipe_editor.core.rig import Rig, avar_names, forward_kinematics
+from recipe_editor.core.skinning import skin_points
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.rig_json import find_rig
 from recipe_editor.model.document import Document
@@ -43,8 +44,30 @@ FLOOR_COLOR = "#454b56"
 BONE_COLOR = "#c8ccd4"
 BODY_COLOR = "#7f9bb3"
 LABEL_COLOR = "#a0a6b0"
-#: Every rig is authored Z up (docs/rigs-and-examples.md): the floor lies under +Z.
+#: The bundled rigs are authored Z up (docs/rigs-and-examples.md): the floor lies under +Z.
+#: A character read from a file says its own (``metadata["up_axis"]``: glTF, BVH are Y up).
 UP = np.array([0.0, 0.0, 1.0])
+_AXIS = {"x": 0, "y": 1, "z": 2}
+#: A skinned character's mesh lets its skeleton show through a little.
+SKIN_OPACITY = 0.8
+#: Joints of no ingredient are drawn this much smaller than their radius on a skinned character.
+FAINT_SCALE = 0.5
+
+
+
+def rig_axes(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
+    """The character's up and forward unit vectors (``metadata["up_axis"]`` /
+    ``["forward"]``, each ``x``, ``y`` or ``z`` in either case; default Z up, facing +X)."""
+    def axis(key: str, default: str) -> np.ndarray:
+        v = np.zeros(3)
+        v[_AXIS.get(str(rig.metadata.get(key, default)).lower(), _AXIS[default])] = 1.0
+        return v
+
+    up = axis("up_axis", "z")
+    forward = axis("forward", "z" if up[2] == 0 else "x")
+    if np.allclose(up, forward):
+        forward = np.roll(up, 1)
+    return up, forward
 #: Source joints are drawn this much larger than their rig radius, targets at it.
 SOURCE_SCALE = 1.35
 
@@ -120,6 +143,8 @@ class ChainView(QtWidgets.QWidget):
         self.last_update_ms = 0.0
         #: Milliseconds the last render took (VTK render and pixel read-back).
         self.last_render_ms = 0.0
+        #: Milliseconds the last pose's linear blend skinning took (a skinned character).
+        self.last_skin_ms = 0.0
         self._doc: Document = document
         self._subscription: Subscription | None = None
         self._rig: Rig | None = None
@@ -139,6 +164,10 @@ class ChainView(QtWidgets.QWidget):
         self._world_cache: np.ndarray | None = None
         self._home: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self._cache_wanted = False
+        # One pose's samples per avar, the time each was taken at, and the avars changed since.
+        self._sampled: dict[str, np.ndarray] = {}
+        self._sampled_at: dict[str, float] = {}
+        self._changed: set[str] = set()
 
         # VTK renders off screen and the view paints the pixels: a QOpenGLWidget (what
         # pyvistaqt's QtInteractor is) would switch the whole main window to OpenGL
@@ -239,10 +268,12 @@ class ChainView(QtWidgets.QWidget):
         return not self._closed
 
     def _on_curves(self, event: CurvesChanged) -> None:
+        self._forget_samples(tuple(event.avars or ()))
         if self._curves_moved() and self._touches_pose(event.avars):
             self._schedule()
 
     def _on_structure(self, _: StructureChanged) -> None:
+        self._forget_samples()
         if self._curves_moved():
             self._refresh_names()
             self._recolor()
@@ -319,6 +350,7 @@ class ChainView(QtWidgets.QWidget):
     def _rebuild(self) -> None:
         """Build every actor for the document's rig and frame the camera on its motion."""
         self._world_cache = None
+        self._forget_samples()
         self._rig = self._rig_for(self._doc)
         self._refresh_names()
         self._pose_stale = True
@@ -338,10 +370,7 @@ class ChainView(QtWidgets.QWidget):
         sphere = pv.Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         self._sphere_template = np.asarray(sphere.points, dtype=float)
         colors = joint_role_colors(self._doc, rig)
-        self._sphere_radii = np.array(
-            [j.radius * (SOURCE_SCALE if c == chain_colors(1)[0] else 1.0)
-             for j, c in zip(rig.joints, colors, strict=True)]
-        )
+        self._sphere_radii = self._radii(colors)
         n_joints, per = len(rig.joints), sphere.n_points
         sphere_faces = np.asarray(sphere.faces).reshape(-1, 4)
         faces = np.concatenate(
@@ -353,13 +382,24 @@ class ChainView(QtWidgets.QWidget):
             smooth_shading=True, specular=0.4))
 
         parents = rig.parents
-        lines = np.array([[2, p, j] for j, p in enumerate(parents) if p >= 0], dtype=np.int64)
+        skinned = rig.skin is not None
+        # On a skinned character only the bones that deform the mesh are drawn: IK targets
+        # and pole nodes hang far outside the body.
+        deforming = set(rig.skin.deforming_joints().tolist()) if rig.skin is not None else None
+        lines = np.array([[2, p, j] for j, p in enumerate(parents) if p >= 0 and (
+            deforming is None or (j in deforming and p in deforming))], dtype=np.int64)
         if lines.size:
             meshes.append(sc.MeshSpec("bones", positions.copy(), lines=lines.ravel(),
-                                      color=BONE_COLOR, line_width=4, tubes=True))
+                                      color=BONE_COLOR, line_width=2 if skinned else 4,
+                                      tubes=True, opacity=0.5 if skinned else 1.0))
 
         body_points = np.zeros((0, 3))
-        if rig.body is not None or rig.fins:
+        if rig.skin is not None:
+            body_points = skin_points(rig.skin, world)
+            rgb = np.round(rig.skin.colors * 255).astype(np.uint8)
+            meshes.append(sc.MeshSpec("skin", body_points, faces=_vtk_faces(rig.skin.faces),
+                                      rgb=rgb, opacity=SKIN_OPACITY, specular=0.2))
+        elif rig.body is not None or rig.fins:
             points, body_faces = body_mesh(rig, world)
             body_points = np.asarray(points, dtype=float)
             meshes.append(sc.MeshSpec("body", body_points, faces=_vtk_faces(body_faces),
@@ -396,13 +436,26 @@ class ChainView(QtWidgets.QWidget):
         colors = joint_role_colors(self._doc, self._rig)
         per = self._sphere_template.shape[0]
         joints.point_data["color"][:] = np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0)
-        self._sphere_radii = np.array(
-            [j.radius * (SOURCE_SCALE if c == chain_colors(1)[0] else 1.0)
-             for j, c in zip(self._rig.joints, colors, strict=True)]
-        )
+        self._sphere_radii = self._radii(colors)
         joints.point_data["color"].Modified()
         self._rgb_sent = False
         self._pose_stale = True
+
+    def _radii(self, colors: list[str]) -> np.ndarray:
+        """Sphere radius per joint: sources larger; on a skinned character the joints of no
+        ingredient smaller (the skeleton faint, the ingredient's joints standing out)."""
+        assert self._rig is not None
+        skin = self._rig.skin
+        faint = FAINT_SCALE if skin is not None else 1.0
+        radii = np.array([j.radius * (SOURCE_SCALE if c == chain_colors(1)[0] else
+                                      faint if c == NEUTRAL_COLOR else 1.0)
+                          for j, c in zip(self._rig.joints, colors, strict=True)])
+        if skin is not None:
+            # Joints that move no vertex (IK targets, pole nodes) are not drawn at all.
+            hidden = np.ones(radii.size, dtype=bool)
+            hidden[skin.deforming_joints()] = False
+            radii[hidden & (np.array(colors) == NEUTRAL_COLOR)] = 0.0
+        return radii
 
     def _floor_and_camera(self, body_points: np.ndarray) -> tuple[sc.MeshSpec, tuple[
             np.ndarray, np.ndarray, np.ndarray, float]]:
@@ -413,7 +466,7 @@ class ChainView(QtWidgets.QWidget):
         travels more than its own size is framed on its body and followed (see ``follow``).
         """
         assert self._rig is not None
-        up = UP.copy()
+        up, _forward = rig_axes(self._rig)
         motion = self._world_over(self._doc.shot.frames())[:, :, :3, 3]
         pose = np.vstack([self._positions, body_points])
         pose_lo, pose_hi = pose.min(axis=0), pose.max(axis=0)
@@ -474,8 +527,29 @@ class ChainView(QtWidgets.QWidget):
     def _values(self, times: np.ndarray) -> dict[str, np.ndarray]:
         if not self._names:
             return {}
-        sampled = np.asarray(self._doc.display_sample(self._names, times), dtype=float)
-        return {name: sampled[i] for i, name in enumerate(self._names)}
+        times = np.asarray(times, dtype=float)
+        if times.size != 1:
+            sampled = np.asarray(self._doc.display_sample(self._names, times), dtype=float)
+            return {name: sampled[i] for i, name in enumerate(self._names)}
+        # One pose: only the avars that changed since they were sampled at this time are
+        # sampled again (a drag changes a source and its targets, not a character's 195 avars).
+        t = float(times[0])
+        stale = [n for n in self._names if n in self._changed or self._sampled_at.get(n) != t]
+        if stale:
+            sampled = np.asarray(self._doc.display_sample(stale, times), dtype=float)
+            for i, name in enumerate(stale):
+                self._sampled[name] = sampled[i].copy()
+                self._sampled_at[name] = t
+            self._changed.difference_update(stale)
+        return {name: self._sampled[name] for name in self._names}
+
+    def _forget_samples(self, avars: tuple[str, ...] | None = None) -> None:
+        """The samples of ``avars`` (every avar when None or empty) are out of date."""
+        if avars:
+            self._changed.update(avars)
+        else:
+            self._sampled_at.clear()
+            self._changed.clear()
 
     def _world_over(self, times: np.ndarray) -> np.ndarray:
         assert self._rig is not None
@@ -525,6 +599,11 @@ class ChainView(QtWidgets.QWidget):
         if body is not None:
             points, _faces = body_mesh(self._rig, world)
             body.points[:] = np.asarray(points, dtype=float)
+        skin = self._meshes.get("skin")
+        if skin is not None and self._rig.skin is not None:
+            t1 = time.perf_counter()
+            skin.points[:] = skin_points(self._rig.skin, world)
+            self.last_skin_ms = (time.perf_counter() - t1) * 1000.0
         self._set_label()
         self.last_update_ms = (time.perf_counter() - t0) * 1000.0
 
@@ -540,7 +619,8 @@ class ChainView(QtWidgets.QWidget):
         return self._positions.copy()
 
     def scene_points(self, part: str) -> np.ndarray:
-        """A copy of the points the ``"joints"``, ``"bones"`` or ``"body"`` actor draws now
+        """A copy of the points the ``"joints"``, ``"bones"``, ``"body"`` or ``"skin"`` actor
+        draws now
         (as last updated: a pending event shows only after the coalesced render)."""
         return np.array(self._meshes[part].points, dtype=float)
 
@@ -555,7 +635,8 @@ class ChainView(QtWidgets.QWidget):
 
     @property
     def scene_parts(self) -> tuple[str, ...]:
-        """The actors built for this rig, among ``"joints"``, ``"bones"``, ``"body"``."""
+        """The actors built for this rig, among ``"joints"``, ``"bones"``, ``"body"``,
+        ``"skin"``."""
         return tuple(name for name in self._meshes if name != "floor")
 
     # -- rendering -----------------------------------------------------------------

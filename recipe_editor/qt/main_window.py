@@ -47,8 +47,9 @@ from recipe_editor.qt.curve_interaction import MOUSE_BINDINGS
 from recipe_editor.qt.ingredient_table import IngredientTable
 from recipe_editor.qt.timeline import Timeline
 
-SHOT_FILTER = ("Shots (*.json *.usda *.usdc *.usd);;Shot JSON (*.json);;"
-               "OpenUSD (*.usda *.usdc *.usd)")
+SHOT_FILTER = ("Shots and characters (*.json *.usda *.usdc *.usd *.glb *.gltf *.bvh);;"
+               "Shot JSON (*.json);;OpenUSD (*.usda *.usdc *.usd);;"
+               "Characters: glTF, BVH (*.glb *.gltf *.bvh)")
 RECIPE_FILTER = "Recipes (*.json)"
 EXPORT_FILTER = "Shot JSON (*.json);;OpenUSD text (*.usda);;OpenUSD binary (*.usdc *.usd)"
 #: Bumped when the dock layout changes shape, so an old saved layout is not restored onto it.
@@ -161,9 +162,11 @@ class MainWindow(QMainWindow):
 
     @classmethod
     def open_files(cls, shot_path: str | os.PathLike[str],
-                   recipe_path: str | os.PathLike[str] | None = None, **kwargs: Any) -> MainWindow:
-        """A window on a document read from files (``LoadError`` / ``ValueError`` escape)."""
-        document = load_document(shot_path, recipe_path)
+                   recipe_path: str | os.PathLike[str] | None = None, *,
+                   clip: str | None = None, **kwargs: Any) -> MainWindow:
+        """A window on a document read from files (``clip`` of a character file;
+        ``LoadError`` / ``ValueError`` escape)."""
+        document = load_document(shot_path, recipe_path, clip=clip)
         return cls(document, **kwargs)
 
     # --------------------------------------------------------------- building
@@ -603,22 +606,41 @@ class MainWindow(QMainWindow):
         box.setDetailedText("\n".join(str(p) for p in problems))
         self._show_modal(box)
 
-    def _show_modal(self, box: QMessageBox) -> int:
+    def _show_modal(self, box: QDialog) -> int:
         return box.exec()
 
-    def open_shot(self, path: str | os.PathLike[str]) -> bool:
-        """Open a shot (keeping the recipe when it fits, else the one the shot asks for);
-        on failure shows the problems and leaves the document untouched."""
+    def open_shot(self, path: str | os.PathLike[str], clip: str | None = None) -> bool:
+        """Open a shot, or a clip of a character file (``clip``, else the one the animator
+        picks when the file has several), keeping the recipe when it fits, else the one the
+        shot asks for; on failure shows the problems and leaves the document untouched."""
+        from recipe_editor.model.files import OpenCancelled
+
         path = str(path)
         self.commit_pending()
         try:
-            note = self.files.open_shot(path)
+            note = self.files.open_shot(path, clip=clip, choose=self._choose_clip)
+        except OpenCancelled:
+            return False
         except LoadError as exc:
             self._show_load_error("the shot", path, exc.problems)
             return False
         self._update_title()
         self.show_message(note or f"opened {Path(path).name}")
         return True
+
+    def _choose_clip(self, file_name: str, clips: list[str]) -> str | None:
+        """Ask which clip of a character file to open; None when the animator cancels."""
+        from PySide6.QtWidgets import QInputDialog
+
+        dialog = QInputDialog(self)
+        dialog.setObjectName("clipChooser")
+        dialog.setWindowTitle("Open clip")
+        dialog.setLabelText(f"{file_name} has {len(clips)} clips. Open which one?")
+        dialog.setComboBoxItems(clips)
+        dialog.setComboBoxEditable(False)
+        if not self._show_modal(dialog):  # 0: rejected
+            return None
+        return dialog.textValue()
 
     def open_recipe(self, path: str | os.PathLike[str]) -> bool:
         """Open a recipe onto the current shot; failure shows the problems, changes nothing."""

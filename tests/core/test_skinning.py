@@ -66,3 +66,15 @@ def test_a_bad_skin_is_refused() -> None:
              skin.weights, skin.colors)
     with pytest.raises(ValueError, match="rest_scale must not be 0"):
         Joint("z", None, [0, 0, 0], rest_scale=[1, 0, 1])
+
+
+def test_joints_that_weigh_nothing_do_not_deform() -> None:
+    rig = bent_rig()
+    skin = random_skin(rig, 30)
+    weights = skin.weights.copy()
+    weights[skin.influences == 2] = 0.0
+    weights /= weights.sum(axis=1, keepdims=True)
+    lighter = Skin(skin.points, skin.faces, skin.bind_joints, skin.inverse_bind,
+                   skin.influences, weights, skin.colors)
+    assert skin.deforming_joints().tolist() == [0, 1, 2]
+    assert lighter.deforming_joints().tolist() == [0, 1]

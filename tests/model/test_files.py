@@ -53,5 +53,6 @@ def test_a_character_file_opens_with_its_own_rig(tmp_path) -> None:
     assert doc.rig is not None and [j.name for j in doc.rig.joints][:2] == ["hips", "arm"]
     files = SavedFiles(load_document(None))
     files.open_shot(bvh)
-    assert files.document.rig is not None and files.document.shot_path == str(bvh)
+    # The clip is no file to save into: Save Shot asks where, never into the .bvh.
+    assert files.document.rig is not None and files.document.shot_path is None
     assert not files.modified
