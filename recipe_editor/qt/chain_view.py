@@ -92,12 +92,15 @@ def _vtk_faces(faces: np.ndarray) -> np.ndarray:
     return f.astype(np.int64).ravel()
 
 
-def joint_role_colors(document: Document, rig: Rig) -> list[str]:
+def joint_role_colors(document: Document, rig: Rig, only: int | None = None) -> list[str]:
     """Display colour of each rig joint: the source colour for a joint whose avar is an
-    ingredient's source, the ingredient's ramp colour for a target's joint, else neutral."""
+    ingredient's source, the ingredient's ramp colour for a target's joint, else neutral;
+    with ``only``, the roles in that one ingredient alone (the others' joints are neutral)."""
     colors = [NEUTRAL_COLOR] * len(rig.joints)
     recipe = document.recipe
     ingredients = list(recipe.ingredients) if recipe is not None else []
+    if only is not None:
+        ingredients = ingredients[only:only + 1] if 0 <= only < len(ingredients) else []
 
     def joint_of(avar: str) -> int | None:
         name = avar.rsplit(".", 1)[0].rsplit("/", 1)[-1]
@@ -145,6 +148,8 @@ class ChainView(QtWidgets.QWidget):
         self.last_render_ms = 0.0
         #: Milliseconds the last pose's linear blend skinning took (a skinned character).
         self.last_skin_ms = 0.0
+        # The ingredient whose joints a skinned character highlights (None: every one).
+        self._current: int | None = None
         self._doc: Document = document
         self._subscription: Subscription | None = None
         self._rig: Rig | None = None
@@ -293,6 +298,21 @@ class ChainView(QtWidgets.QWidget):
         names = self._name_set
         return not avars or any(a in names for a in avars)
 
+    def set_ingredient(self, index: int | None) -> None:
+        """Highlight the joints of ingredient ``index`` alone on a skinned character (the
+        rest of its skeleton stays faint); None highlights every ingredient's joints."""
+        if index == self._current:
+            return
+        self._current = index
+        if self._rig is not None and self._rig.skin is not None:
+            self._recolor()
+            self._schedule()
+
+    def _highlighted(self) -> int | None:
+        # A bundled rig shows every ingredient's chain; a real character shows the one
+        # being edited among its many joints.
+        return self._current if self._rig is not None and self._rig.skin is not None else None
+
     def set_view(self, preset: str) -> bool:
         """Put the camera at a preset: ``"home"`` (the three-quarter view it starts at),
         ``"side"`` (across the chain), ``"front"`` (along it) or ``"top"``, at the home
@@ -369,7 +389,7 @@ class ChainView(QtWidgets.QWidget):
 
         sphere = pv.Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         self._sphere_template = np.asarray(sphere.points, dtype=float)
-        colors = joint_role_colors(self._doc, rig)
+        colors = joint_role_colors(self._doc, rig, self._highlighted())
         self._sphere_radii = self._radii(colors)
         n_joints, per = len(rig.joints), sphere.n_points
         sphere_faces = np.asarray(sphere.faces).reshape(-1, 4)
@@ -433,7 +453,7 @@ class ChainView(QtWidgets.QWidget):
         joints = self._meshes.get("joints")
         if joints is None or self._rig is None:
             return
-        colors = joint_role_colors(self._doc, self._rig)
+        colors = joint_role_colors(self._doc, self._rig, self._highlighted())
         per = self._sphere_template.shape[0]
         joints.point_data["color"][:] = np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0)
         self._sphere_radii = self._radii(colors)

@@ -147,8 +147,7 @@ class MainWindow(QMainWindow):
         self._recovery_timer.setInterval(RECOVERY_DELAY_MS)
         self._recovery_timer.timeout.connect(self._write_recovery)
 
-        self.curve_editor.set_ingredient(self.ingredient_table.selected()[0]
-                                         if self.ingredient_table.selected()[0] >= 0 else None)
+        self._on_ingredient_selected(self.ingredient_table.selected()[0])
         self.resize(*DEFAULT_SIZE)
         self._default_sizes()
         self._default_state = self.saveState(LAYOUT_VERSION)
@@ -414,8 +413,7 @@ class MainWindow(QMainWindow):
         self._update_title()
         self._update_undo_actions()
         self._update_frame_label()
-        selected = self.ingredient_table.selected()[0]
-        self.curve_editor.set_ingredient(selected if selected >= 0 else None)
+        self._on_ingredient_selected(self.ingredient_table.selected()[0])
 
     def _on_hover(self, text: str) -> None:
         if text:
@@ -433,6 +431,7 @@ class MainWindow(QMainWindow):
 
     def _on_ingredient_selected(self, index: int) -> None:
         self.curve_editor.set_ingredient(index if index >= 0 else None)
+        self.chain_view.set_ingredient(index if index >= 0 else None)
 
     def _update_title(self) -> None:
         doc = self.document

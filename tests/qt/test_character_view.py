@@ -131,3 +131,21 @@ def test_the_character_is_framed_and_the_presets_know_its_up(qtbot, view: ChainV
     settle(qtbot, view)
     np.testing.assert_allclose(cam.position, home[0], atol=1e-9)
     np.testing.assert_allclose(cam.focal_point, home[1], atol=1e-9)
+
+
+def test_only_the_current_ingredients_joints_stand_out(qtbot, view: ChainView) -> None:
+    doc = view.document
+    ear = Ingredient("ear", "Ear2.L.rx", (Target("Ear3.L.rx", shift=1.0),))
+    doc.add_ingredient(ear)
+    settle(qtbot, view)
+    rig = view.rig
+    both = view.joint_colors()
+    assert both[rig.index("Ear3.L")] != NEUTRAL_COLOR and both[rig.index("Tail3")] != NEUTRAL_COLOR
+    view.set_ingredient(1)
+    settle(qtbot, view)
+    ear_only = view.joint_colors()
+    assert ear_only[rig.index("Ear3.L")] != NEUTRAL_COLOR
+    assert ear_only[rig.index("Tail3")] == NEUTRAL_COLOR
+    view.set_ingredient(None)
+    settle(qtbot, view)
+    assert view.joint_colors() == both
