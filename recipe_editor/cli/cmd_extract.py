@@ -36,14 +36,20 @@ def load_example_shot(path: str, clip: str | None = None) -> Shot:
     return load_shot(path, clip=clip)
 
 
+def _round(value: float) -> float:
+    # round(-4e-6, 4) is -0.0; adding 0.0 makes it 0.0 and changes no other number.
+    return round(value, 4) + 0.0
+
+
 def rounded(ingredient: Ingredient) -> Ingredient:
     """The ingredient with numbers rounded for a readable file: shifts, offsets and fits to
-    1e-4, scales to 6 significant digits (far below what extraction can resolve)."""
+    1e-4, scales to 6 significant digits (far below what extraction can resolve); a tiny
+    negative number rounds to 0, never to -0."""
     targets = []
     for t in ingredient.targets:
-        fit = None if t.fit is None else Fit(round(t.fit.r2, 4), round(t.fit.rms, 4))
-        targets.append(Target(t.avar, float(f"{t.scale:.6g}"), round(t.offset, 4),
-                              round(t.shift, 4), fit))
+        fit = None if t.fit is None else Fit(_round(t.fit.r2), _round(t.fit.rms))
+        targets.append(Target(t.avar, float(f"{t.scale:.6g}") + 0.0, _round(t.offset),
+                              _round(t.shift), fit))
     return ingredient.with_(targets=tuple(targets))
 
 
@@ -79,8 +85,9 @@ def print_table(extraction: Extraction, shot_path: str, out: TextIO) -> None:
     print(f"  {'target':<{width}}  {'shift':>8}  {'scale':>8}  {'offset':>9}  {'r2':>6}",
           file=out)
     for r in rows:
-        print(f"  {r.avar:<{width}}  {r.shift:8.3f}  {r.scale:8.4f}  {r.offset:9.4f}  "
-              f"{r.r2:6.3f}", file=out)
+        # "z": a value that rounds to zero prints as 0, not -0.
+        print(f"  {r.avar:<{width}}  {r.shift:z8.3f}  {r.scale:z8.4f}  {r.offset:z9.4f}  "
+              f"{r.r2:z6.3f}", file=out)
     for w in extraction.warnings:
         print(f"  warning: {w}", file=out)
 

@@ -11,7 +11,8 @@ each with its JSON path.
 Writing (:func:`format_json`) gives the one canonical text for a value:
 two-space indentation, keys in the order given, small objects (whose values
 are scalars or objects of scalars) and lists of scalars on one line, floats as
-``repr``, and a trailing newline. Loading and re-formatting such a text
+``repr`` (a negative zero as ``0.0``: no value of the formats means anything
+else by it), and a trailing newline. Loading and re-formatting such a text
 reproduces it byte for byte.
 """
 
@@ -425,13 +426,13 @@ def _scalar(value: Any) -> str:
     if t is float:
         if not math.isfinite(value):
             raise ValueError(f"cannot write a non-finite number ({value!r}) to JSON")
-        return float.__repr__(value)
+        return float.__repr__(value + 0.0)
     if t is str:
         return _encode_string(value)
     if t is int:
         return int.__repr__(value)
     if isinstance(value, np.generic):
-        value = value.item()
+        return _scalar(value.item())
     return json.dumps(value, ensure_ascii=False, allow_nan=False)
 
 
@@ -456,6 +457,8 @@ def _inline(value: Any) -> str:
         if value and all(type(v) is float for v in value):
             if not all(math.isfinite(v) for v in value):
                 raise ValueError("cannot write a non-finite number to JSON")
+            if 0.0 in value:  # adding 0.0 turns -0.0 into 0.0 and leaves every other float
+                value = [v + 0.0 for v in value]
             return "[" + ", ".join(map(float.__repr__, value)) + "]"
         return "[" + ", ".join(_inline(v) for v in value) + "]"
     return "{" + ", ".join(f"{_scalar(str(k))}: {_inline(v)}" for k, v in value.items()) + "}"

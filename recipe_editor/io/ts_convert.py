@@ -35,7 +35,7 @@ _EXTRAP_FROM_TS = {str(v): k for k, v in _EXTRAP_TO_TS.items()}
 def _extrap_to_ts(extrap: Extrapolation) -> Ts.Extrapolation:
     result = Ts.Extrapolation(_EXTRAP_TO_TS[ExtrapMode(extrap.mode)])
     # Ts keeps the slope in every mode; carrying it keeps the round trip exact.
-    result.slope = float(extrap.slope)
+    result.slope = float(extrap.slope) + 0.0
     return result
 
 
@@ -47,16 +47,17 @@ def _extrap_from_ts(extrap: Ts.Extrapolation) -> Extrapolation:
 
 
 def _knot_to_ts(knot: Knot) -> Ts.Knot:
+    # "+ 0.0" writes a negative zero (a mirrored 0 from a recipe's negative scale) as 0.
     tk = Ts.Knot()
-    tk.SetTime(float(knot.time))
-    tk.SetValue(float(knot.value))
+    tk.SetTime(float(knot.time) + 0.0)
+    tk.SetValue(float(knot.value) + 0.0)
     if knot.pre_value is not None:
-        tk.SetPreValue(float(knot.pre_value))
+        tk.SetPreValue(float(knot.pre_value) + 0.0)
     tk.SetNextInterpolation(_INTERP_TO_TS[Interp(knot.next_interp)])
     tk.SetPreTanWidth(float(knot.pre_tan_width))
-    tk.SetPreTanSlope(float(knot.pre_tan_slope))
+    tk.SetPreTanSlope(float(knot.pre_tan_slope) + 0.0)
     tk.SetPostTanWidth(float(knot.post_tan_width))
-    tk.SetPostTanSlope(float(knot.post_tan_slope))
+    tk.SetPostTanSlope(float(knot.post_tan_slope) + 0.0)
     return tk
 
 

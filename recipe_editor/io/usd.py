@@ -172,7 +172,8 @@ def author_avar(attr: Any, avar: Spline | BakedAvar) -> None:
         layer = attr.GetStage().GetEditTarget().GetLayer()
         attr_path = attr.GetPath()
         with Sdf.ChangeBlock():
-            for t, v in zip(avar.times.tolist(), avar.values.tolist(), strict=True):
+            values = (avar.values + 0.0).tolist()  # a negative zero is written as 0
+            for t, v in zip((avar.times + 0.0).tolist(), values, strict=True):
                 layer.SetTimeSample(attr_path, t, v)
     elif not avar.knots:
         # OpenUSD before 26 cannot parse the text of a spline without knots (Blender 5.0

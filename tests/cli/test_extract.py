@@ -178,3 +178,18 @@ def test_real_subprocess_round_trip(tmp_path: Path) -> None:
     assert proc.stdout == ""
     assert "Traceback" not in proc.stderr
     assert len(load_recipe(out).ingredients[0].targets) == 6
+
+
+def test_a_tiny_negative_offset_is_written_and_printed_as_zero(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The husky's tail while walking is a pure scaled copy: offsets of a few -1e-6 degrees,
+    which rounding to 1e-4 used to write as -0.0."""
+    walk = DATA / "qhusky_tail_Walk.csv"
+    out = tmp_path / "r.json"
+    assert main(["extract", str(walk), "--source", "Tail2.rz", "--targets",
+                 "Tail3.rz,Tail4.rz,Tail5.rz,Tail6.rz", "-o", str(out)]) == 0
+    raw = [t["offset"] for t in json.loads(out.read_text())["ingredients"][0]["targets"]]
+    assert raw == [0.0, 0.0, 0.0, 0.0]
+    assert all(np.copysign(1.0, v) > 0 for v in raw)
+    assert "-0.0" not in out.read_text()
+    assert "-0.000" not in capsys.readouterr().err

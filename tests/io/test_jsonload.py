@@ -7,6 +7,7 @@ import os
 import stat
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -321,3 +322,14 @@ def test_atomic_write_via_a_named_file_writer(tmp_path: Path) -> None:
         atomic_write_via(p, failing, suffix=".usda")
     assert p.read_text() == "#usda 1.0\n"
     assert sorted(os.listdir(tmp_path)) == ["s.usda"]
+
+
+def test_format_json_writes_a_negative_zero_as_zero() -> None:
+    text = format_json({"a": -0.0, "b": [1.5, -0.0, -0.05], "c": np.float64(-0.0),
+                        "d": [{"e": -0.0}], "f": [-0.0, "x"]})
+    back = json.loads(text)
+    assert back == {"a": 0.0, "b": [1.5, 0.0, -0.05], "c": 0.0, "d": [{"e": 0.0}],
+                    "f": [0.0, "x"]}
+    zeros = [back["a"], back["b"][1], back["c"], back["d"][0]["e"], back["f"][0]]
+    assert all(np.copysign(1.0, z) > 0 for z in zeros)
+    assert "-0.05" in text and text.count("-0.0") == 1

@@ -252,3 +252,26 @@ def test_converting_the_bundled_examples_is_lossless(tmp_path: Path) -> None:
         usd = tmp_path / f"{src.stem}.usdc"
         write_usd(shot, usd)
         assert dump_shot(read_usd(usd)) == src.read_text(encoding="utf-8"), src.name
+
+
+@pytest.mark.parametrize("suffix", [".json", *SUFFIXES])
+def test_a_mirrored_zero_is_saved_as_zero(tmp_path: Path, suffix: str) -> None:
+    """A recipe's negative scale turns a knot at 0 into -0.0; no saved shot holds it."""
+    from recipe_editor.core.recipe import transform_spline
+
+    src = Spline((Knot(0.0, 0.0, post_tan_slope=0.0), Knot(10.0, 5.0, pre_tan_slope=0.0)))
+    mirrored = transform_spline(src, -1.5, 0.0, 0.0)
+    assert np.copysign(1.0, mirrored.knots[0].post_tan_slope) < 0
+    t = np.arange(3.0)
+    shot = Shot(fps=24, start=0, end=10, avars={
+        "a.rz": mirrored, "b.rz": BakedAvar(t, np.array([-0.0, 1.0, -0.0]))})
+    path = tmp_path / f"mirrored{suffix}"
+    save_shot(shot, path)
+    back = load_shot(path)
+    assert back == shot
+    values = [v for k in back.avars["a.rz"].knots
+              for v in (k.value, k.pre_tan_slope, k.post_tan_slope)]
+    values += list(back.avars["b.rz"].values)
+    assert all(np.copysign(1.0, v) > 0 for v in values if v == 0.0)
+    if suffix in (".json", ".usda"):
+        assert "-0," not in path.read_text() and "-0.0" not in path.read_text()
