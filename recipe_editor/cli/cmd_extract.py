@@ -3,7 +3,8 @@
 Extracts a one-ingredient recipe from each example shot (shot JSON, OpenUSD, or a
 per-frame CSV through :mod:`recipe_editor.io.csv_import`) and writes it as recipe
 JSON, to ``-o`` or stdout, each target carrying its ``fit``.  A table of shift,
-scale, offset and r2 per target, and every warning, goes to stderr.  With several
+scale, offset and r2 per target (with another shift that fits nearly as well, where
+there is one), and every warning, goes to stderr.  With several
 shots ``-o`` is a folder that receives ``<shot file stem>.json`` for each.
 """
 
@@ -15,7 +16,12 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from recipe_editor.cli._common import fail_with_problems, progress, split_names
-from recipe_editor.core.extraction import Extraction, ExtractionError, extract_ingredient
+from recipe_editor.core.extraction import (
+    Extraction,
+    ExtractionError,
+    ExtractionRow,
+    extract_ingredient,
+)
 from recipe_editor.core.recipe_types import Fit, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
 from recipe_editor.io.errors import LoadError, Problem
@@ -77,17 +83,29 @@ def extraction_recipe(extraction: Extraction, shot: Shot, shot_path: str,
     )
 
 
+def also_fits(row: ExtractionRow) -> str:
+    """The other shift that fits nearly as well (the nearest), and how many more, or ""."""
+    if not row.alternatives:
+        return ""
+    a = row.alternatives[0]
+    more = f" (+{len(row.alternatives) - 1} more)" if len(row.alternatives) > 1 else ""
+    return f"{a.shift:+z.2f} x{a.scale:z.4f} r2 {a.r2:z.3f}{more}"
+
+
 def print_table(extraction: Extraction, shot_path: str, out: TextIO) -> None:
-    """The per-target table (shift, scale, offset, r2) and the warnings, for a person."""
+    """The per-target table (shift, scale, offset, r2, and another shift that fits nearly
+    as well) and the warnings, for a person."""
     rows = extraction.rows
     width = max([len("target"), *(len(r.avar) for r in rows)])
+    also = any(r.alternatives for r in rows)
     print(f"{shot_path}: {extraction.ingredient.source} -> {len(rows)} target(s)", file=out)
-    print(f"  {'target':<{width}}  {'shift':>8}  {'scale':>8}  {'offset':>9}  {'r2':>6}",
-          file=out)
+    print(f"  {'target':<{width}}  {'shift':>8}  {'scale':>8}  {'offset':>9}  {'r2':>6}"
+          + ("  also fits (shift, scale, r2)" if also else ""), file=out)
     for r in rows:
         # "z": a value that rounds to zero prints as 0, not -0.
-        print(f"  {r.avar:<{width}}  {r.shift:z8.3f}  {r.scale:z8.4f}  {r.offset:z9.4f}  "
-              f"{r.r2:z6.3f}", file=out)
+        line = (f"  {r.avar:<{width}}  {r.shift:z8.3f}  {r.scale:z8.4f}  {r.offset:z9.4f}  "
+                f"{r.r2:z6.3f}")
+        print(f"{line}  {also_fits(r)}".rstrip() if also else line, file=out)
     for w in extraction.warnings:
         print(f"  warning: {w}", file=out)
 

@@ -8,12 +8,14 @@ For a source avar and its target avars the two-step algorithm of the
 1. **Time shift.** Both curves are sampled over the shot; the normalised
    cross-correlation (NCC) of the mean-removed signals is computed by FFT for
    every integer lag of the search window, for all targets at once (one rfft of
-   the source, one batched irfft).  The lag with the largest ``|NCC|`` wins, so a
-   mirrored target (the opposite fin) is found with a negative scale.  The peak
-   is refined to a fraction of a frame by maximising the fit with the source
+   the source, one batched irfft).  Every ``|NCC|`` peak nearly as high as the
+   best is a candidate (a negative one is a mirrored target, the opposite fin),
+   refined to a fraction of a frame by maximising the fit with the source
    evaluated *exactly* at fractional times: in closed form for a baked source
    on the frame grid (its samples joined linearly), else by a golden-section
-   search through the spline evaluator.
+   search through the spline evaluator.  On cyclic motion several candidates
+   fit as well; the targets, in chain order, choose by continuity with the one
+   before (:func:`_choose_along_chain`).
 2. **Scale and offset.** The 2x2 linear least-squares fit of the target against
    the source evaluated at ``t - shift``.
 
@@ -48,10 +50,15 @@ from recipe_editor.core.ts import ExtrapMode, Spline
 DEFAULT_WINDOW_FRACTION = 0.25
 #: ... but never more than this many seconds either way.
 DEFAULT_WINDOW_CAP_SECONDS = 2.0
-#: A second NCC peak at least this fraction of the best one makes the shift ambiguous.
+#: Other NCC peaks at least this fraction of the best one are candidate shifts too: the
+#: shift is ambiguous, and the chain decides (see _choose_along_chain).
 AMBIGUITY_RATIO = 0.95
-#: NCC peaks this close to the best count as tied (the smallest shift among them wins).
-TIE_TOLERANCE = 1e-6
+#: A candidate farther from the previous target's shift than the nearest one by at most
+#: this fraction of the distance between the two is about as near.
+CONTINUITY_TIE = 0.25
+#: Candidates whose fit (r2) is within this of a target's best are chosen between by the
+#: chain; one that fits better by more wins outright.
+NEAR_R2 = 0.02
 #: Fits below this r2 are reported as warnings.
 LOW_R2 = 0.9
 #: The fractional shift is refined to this many frames.
@@ -72,8 +79,21 @@ class ExtractionError(ValueError):
 
 
 @dataclass(frozen=True, slots=True)
+class Alternative:
+    """Another shift that fits nearly as well as the chosen one (r2 within ``NEAR_R2`` of
+    the best), with the fit it gives."""
+
+    shift: float
+    scale: float
+    offset: float
+    r2: float
+    ncc: float
+
+
+@dataclass(frozen=True, slots=True)
 class ExtractionRow:
-    """What extraction found for one target; ``ncc`` is the signed correlation at ``shift``."""
+    """What extraction found for one target; ``ncc`` is the signed correlation at ``shift``;
+    ``alternatives`` are the other shifts that fit nearly as well, best fit first."""
 
     avar: str
     shift: float
@@ -82,6 +102,7 @@ class ExtractionRow:
     r2: float
     rms: float
     ncc: float
+    alternatives: tuple[Alternative, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -560,8 +581,10 @@ def _highpass(values: np.ndarray, cutoff: float, grid: _Grid, dt: float | None =
 
 
 def _fine_filtered_source(source: Avar, grid: _Grid, cutoff: float
-                          ) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
-    """The high-passed source at the grid, and a function evaluating it at any time.
+                          ) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray],
+                                     Callable[[np.ndarray], np.ndarray]]:
+    """The high-passed source at the grid, a function evaluating it at any time, and one
+    evaluating it filtered a second time (what filtering a target made from it gives).
 
     A filtered curve exists only as samples.  The source is filtered at
     ``FILTER_OVERSAMPLING`` samples per grid step, so joining those samples
@@ -575,8 +598,10 @@ def _fine_filtered_source(source: Avar, grid: _Grid, cutoff: float
     count = n * FILTER_OVERSAMPLING if periodic else (n - 1) * FILTER_OVERSAMPLING + 1
     t0 = float(grid.times[0])
     fine = _highpass(_eval_avar(source, t0 + step * np.arange(count), grid), cutoff, grid, step)
-    return fine[::FILTER_OVERSAMPLING].copy(), lambda u: _interp_uniform(fine, t0, step, u,
-                                                                         periodic)
+    twice = _highpass(fine, cutoff, grid, step)
+    return (fine[::FILTER_OVERSAMPLING].copy(),
+            lambda u: _interp_uniform(fine, t0, step, u, periodic),
+            lambda u: _interp_uniform(twice, t0, step, u, periodic))
 
 
 def _check_names(shot: Shot, source: str, targets: Sequence[str]) -> None:
@@ -616,6 +641,9 @@ def extract_ingredient(
 ) -> Extraction:
     """Extract one ingredient: per target the shift, scale and offset that best reproduce it.
 
+    ``targets`` are in chain order: where several shifts fit about as well (a
+    cyclic motion), each target takes the one continuing the chain (see
+    :func:`_choose_along_chain`) and its row lists the others.
     ``min_shift`` / ``max_shift`` bound the search (frames; default a quarter of
     the shot or loop period either way, at most ``DEFAULT_WINDOW_CAP_SECONDS``).
     ``highpass`` (a cutoff period in frames) filters both curves before the
@@ -638,8 +666,9 @@ def extract_ingredient(
     x_raw = _eval_avar(src_avar, t, grid)
     d_raw = np.stack([_sample_on_grid(a, grid) for a in tgt_avars])
     filt = Filter("highpass", float(highpass)) if highpass is not None else None
+    twice: Callable[[np.ndarray], np.ndarray] | None = None
     if filt is not None:
-        x, filtered_sampler = _fine_filtered_source(src_avar, grid, filt.cutoff_period)
+        x, filtered_sampler, twice = _fine_filtered_source(src_avar, grid, filt.cutoff_period)
         d = np.stack([_highpass(row, filt.cutoff_period, grid) for row in d_raw])
     else:
         x, d = x_raw, d_raw
@@ -669,13 +698,12 @@ def extract_ingredient(
         linear = _grid_samples(src_avar, grid)
         sampler = _source_sampler(src_avar, grid, linear)
     shift = np.zeros(m)
-    k_all = np.zeros(m)
     ncc = np.zeros(m)
     scale = np.zeros(m)
     offset = np.zeros(m)
     r2 = np.zeros(m)
     rms = np.zeros(m)
-    closed = np.zeros(m, dtype=bool)
+    alternatives: list[tuple[Alternative, ...]] = [()] * m
 
     if active.size:
         lo, hi = win.lo, win.hi
@@ -684,83 +712,75 @@ def extract_ingredient(
         corr = _Correlation(x, d[active], periodic, int(np.max(np.abs(lags))))
         ncc_all = corr.ncc(lags)
         inner = (lags >= lo) & (lags <= hi)
-        inner_idx = np.flatnonzero(inner)
-        strength = np.abs(ncc_all[:, inner])
-        # An exact repeat ties several lags; the nearest to zero is the one an animator means.
-        tied = strength >= strength.max(axis=1, keepdims=True) - TIE_TOLERANCE
-        nearest = np.where(tied, np.abs(lags[inner])[None, :], np.iinfo(np.intp).max)
-        peak = inner_idx[np.argmin(nearest, axis=1)]
-        rows = np.arange(active.size)
-        sign = np.where(ncc_all[rows, peak] < 0, -1.0, 1.0)
-        y = ncc_all * sign[:, None]
-        k = lags[peak].astype(float)
-        k_all[active] = k
+        rows, cols = _peak_candidates(ncc_all, inner)
+        k = lags[cols].astype(float)
+        sign = np.where(ncc_all[rows, cols] < 0, -1.0, 1.0)
         b_lo = np.maximum((k - 1.0) * grid.dt, win.lo_frames)
         b_hi = np.minimum((k + 1.0) * grid.dt, win.hi_frames)
 
         if linear is not None:
-            fit = _refine_linear(corr.around(rows, k), k, sign, b_lo, b_hi, grid.dt)
-            shift[active] = fit.shift
-            ncc[active] = fit.corr
-            if filt is None:
-                closed[active] = True
-                scale[active], offset[active] = fit.scale, fit.offset
-                r2[active], rms[active] = fit.r2, fit.rms
+            lf = _refine_linear(corr.around(rows, k), k, sign, b_lo, b_hi, grid.dt)
+            fits = _Fits(rows, k, lf.shift, lf.corr, lf.scale, lf.offset, lf.r2, lf.rms)
         else:
             mask = _overlap_mask(grid, (k - 1.0) * grid.dt, (k + 1.0) * grid.dt, trim)
-            d_act = d[active]
+            d_c = d[active][rows]
 
             def objective(s: np.ndarray) -> np.ndarray:
-                return sign * _signed_corr(d_act, sampler(t[None, :] - s[:, None]), mask)
+                return sign * _signed_corr(d_c, sampler(t[None, :] - s[:, None]), mask)
 
             best, fbest = _golden_max(objective, b_lo, b_hi, SHIFT_TOLERANCE * grid.dt)
-            par = np.clip(_parabolic(y, peak, lags) * grid.dt, b_lo, b_hi)
+            y = ncc_all[rows] * sign[:, None]
+            par = np.clip(_parabolic(y, cols, lags) * grid.dt, b_lo, b_hi)
             fpar = objective(par)
-            shift[active] = np.where(fpar > fbest, par, best)
-            ncc[active] = sign * np.maximum(fbest, fpar)
+            s_c = np.where(fpar > fbest, par, best)
+            # Step 2: least squares against the source sampled at t - shift.
+            s_fit = sampler(t[None, :] - s_c[:, None])
+            bf = _BruteFit(d_c, s_fit, mask)
+            if twice is not None:
+                # The target was filtered once more than the source it is compared with: its
+                # scale is divided by the filter's own gain on that source, measured by
+                # filtering the source a second time.
+                bf.divide_scale(_gain(twice(t[None, :] - s_c[:, None]), s_fit, mask))
+            bf.refit_offset(d_raw[active][rows], s_fit, mask)
+            fit_ncc = sign * np.maximum(fbest, fpar) if filt is not None else bf.corr
+            fits = _Fits(rows, k, s_c, fit_ncc, bf.scale, bf.offset, bf.r2, bf.rms)
 
-        cycle = n if periodic else None
-        rival, ambiguous = _rival_peaks(y, lags, peak, inner, cycle)
+        cycle = float(n * grid.dt) if periodic else None
+        choice = _choose_along_chain(fits, active.size, cycle)
         for r, i in enumerate(active):
-            if not win.full_cycle and (lags[peak[r]] == lo or lags[peak[r]] == hi):
+            c = choice.chosen[r]
+            shift[i], ncc[i], scale[i] = fits.shift[c], fits.ncc[c], fits.scale[c]
+            offset[i], r2[i], rms[i] = fits.offset[c], fits.r2[c], fits.rms[c]
+            others = choice.others[r]
+            alternatives[i] = tuple(
+                Alternative(float(fits.shift[j]), float(fits.scale[j]), float(fits.offset[j]),
+                            float(fits.r2[j]), float(fits.ncc[j])) for j in others)
+            if not win.full_cycle and fits.k[c] in (lo, hi):
                 warnings.append(
                     f"{targets[i]}: the best shift {shift[i]:+.2f} is on the edge of the search "
                     f"window [{win.lo_frames:g}, {win.hi_frames:g}]; widen it with min/max shift"
                 )
-            if ambiguous[r]:
-                j = int(rival[r])
-                value = float(y[r, j])
-                repeat = _lag_distance(lags[j], lags[peak[r]], cycle) * grid.dt
-                warnings.append(
-                    f"{targets[i]}: the shift is ambiguous: NCC {sign[r] * value:.3f} at "
-                    f"{lags[j] * grid.dt:+.2f} frames is nearly as high as {ncc[i]:.3f} at "
-                    f"{shift[i]:+.2f}; the motion repeats about every "
-                    f"{repeat:.1f} frames (narrow the window with min/max shift to choose)"
-                )
+            if others:
+                prev = choice.anchor[r]
+                warnings.append(_ambiguity_warning(
+                    targets[i], fits, c, others, choice.reason[r],
+                    None if prev < 0 else (targets[active[prev]], float(fits.shift[
+                        choice.chosen[prev]])), cycle))
 
-    # Step 2 where no closed form did it: least squares against the source sampled at t - shift.
-    rest = np.flatnonzero(~closed)
-    if rest.size:
-        k_rest = k_all[rest]
-        mask = _overlap_mask(grid, (k_rest - 1.0) * grid.dt, (k_rest + 1.0) * grid.dt, trim)
-        keep = flat_target[rest] | source_flat
-        if mask is not None:
-            # Nothing is copied onto these: their offset is their mean over the whole shot.
-            mask[keep] = 1.0
-        s_fit = sampler(t[None, :] - shift[rest, None])
-        fit_rest = _BruteFit(d[rest], s_fit, mask)
-        fit_rest.scale[keep] = 0.0
-        fit_rest.refit_offset(d_raw[rest], s_fit, mask)
-        scale[rest], offset[rest] = fit_rest.scale, fit_rest.offset
-        r2[rest], rms[rest] = fit_rest.r2, fit_rest.rms
-        if filt is None:
-            ncc[rest] = np.where(keep, 0.0, fit_rest.corr)
+    # Targets nothing is copied onto: scale 0 and their mean over the whole shot as offset.
+    idle = np.setdiff1d(np.arange(m), active)
+    if idle.size:
+        s_fit = np.broadcast_to(sampler(t), (idle.size, n))
+        fit_idle = _BruteFit(d[idle], s_fit, None)
+        fit_idle.scale[:] = 0.0
+        fit_idle.refit_offset(d_raw[idle], s_fit, None)
+        offset[idle], r2[idle], rms[idle] = fit_idle.offset, fit_idle.r2, fit_idle.rms
 
     out_rows: list[ExtractionRow] = []
     out_targets: list[Target] = []
     for i, avar in enumerate(targets):
         row = ExtractionRow(avar, float(shift[i]), float(scale[i]), float(offset[i]),
-                            float(r2[i]), float(rms[i]), float(ncc[i]))
+                            float(r2[i]), float(rms[i]), float(ncc[i]), alternatives[i])
         for what, value, limit in (("scale", row.scale, SCALE_LIMIT),
                                    ("offset", row.offset, OFFSET_LIMIT)):
             if not abs(value) <= limit:
@@ -779,6 +799,138 @@ def extract_ingredient(
     return Extraction(ingredient, tuple(out_rows), warnings)
 
 
+@dataclass(frozen=True)
+class _Fits:
+    """Per candidate shift: its target (``row``, an index into the active targets), its
+    integer lag ``k`` (samples), and the fit refined about it (``ncc`` signed)."""
+
+    row: np.ndarray
+    k: np.ndarray
+    shift: np.ndarray
+    ncc: np.ndarray
+    scale: np.ndarray
+    offset: np.ndarray
+    r2: np.ndarray
+    rms: np.ndarray
+
+
+def _peak_candidates(ncc: np.ndarray, inner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(row, column) of every candidate shift, rows ascending: per row, the local maxima of
+    ``|ncc|`` inside the window that reach ``AMBIGUITY_RATIO`` of the row's best.
+
+    The best is always one.  Of two peaks of one sign two lags apart (a wiggle on one
+    broad peak) only the higher is kept.
+    """
+    a = np.where(inner[None, :], np.abs(ncc), -np.inf)
+    left = np.full_like(a, -np.inf)
+    right = np.full_like(a, -np.inf)
+    left[:, 1:] = a[:, :-1]
+    right[:, :-1] = a[:, 1:]
+    best = a.max(axis=1, keepdims=True)
+    # Strict on the left: a plateau counts once, at its first lag.
+    cand = inner[None, :] & (a > left) & (a >= right) & (a >= AMBIGUITY_RATIO * best)
+    same = np.sign(ncc[:, :-2]) == np.sign(ncc[:, 2:])
+    pair = cand[:, :-2] & cand[:, 2:] & same
+    lower_right = pair & (a[:, 2:] <= a[:, :-2])
+    cand[:, 2:] &= ~lower_right
+    cand[:, :-2] &= ~(pair & ~lower_right)
+    rows, cols = np.nonzero(cand)
+    return rows, cols
+
+
+@dataclass(frozen=True)
+class _Choice:
+    """Per active target: the candidate chosen, the other eligible ones (the nearest to it
+    first), the target whose shift it continues (-1 for none) and why it was chosen."""
+
+    chosen: list[int]
+    others: list[list[int]]
+    anchor: list[int]
+    reason: list[str]
+
+
+def _distance(a: np.ndarray | float, b: float, cycle: float | None) -> np.ndarray:
+    dist = np.abs(np.asarray(a, dtype=float) - b)
+    return np.minimum(dist, cycle - dist) if cycle is not None else dist
+
+
+def _choose_along_chain(fits: _Fits, count: int, cycle: float | None) -> _Choice:
+    """Choose each target's shift among its candidates, walking down the chain.
+
+    Only candidates whose r2 is within ``NEAR_R2`` of the target's best are eligible:
+    one that fits clearly better wins whatever its lag or sign (a mirrored fin).
+    Delays grow smoothly down a chain, so among the eligible each target takes the one
+    nearest the previous target's shift (the first target: nearest 0).  Those about as
+    near as it (farther by at most ``CONTINUITY_TIE`` of the distance between the two)
+    tie, and the scale keeps the previous target's sign (the first: positive).
+    ``cycle`` (a loop's length in frames) makes distances circular.
+    """
+    starts = np.searchsorted(fits.row, np.arange(count + 1))
+    sign = np.where(fits.ncc < 0, -1.0, 1.0)
+    quality = fits.r2
+    ref_shift, ref_sign, anchor = 0.0, 1.0, -1
+    out = _Choice([], [], [], [])
+    for r in range(count):
+        idx = np.arange(starts[r], starts[r + 1])
+        reason = "only"
+        if idx.size == 1:
+            c = int(idx[0])
+        else:
+            q = quality[idx]
+            eligible = q >= q.max() - NEAR_R2
+            dist = np.where(eligible, _distance(fits.shift[idx], ref_shift, cycle), np.inf)
+            j0 = int(np.argmin(dist))
+            sep = _distance(fits.shift[idx], float(fits.shift[idx[j0]]), cycle)
+            near = dist - dist[j0] <= CONTINUITY_TIE * sep
+            kept = near & (sign[idx] == ref_sign)
+            c = int(idx[np.argmin(np.where(kept if kept.any() else near, dist, np.inf))])
+            reason = "sign" if kept.any() and (near & ~kept).any() else "nearest"
+            idx = idx[eligible]
+        rest = [int(j) for j in idx if j != c]
+        # They all fit about as well: the nearest to the chosen shift first, then the smaller.
+        rest.sort(key=lambda j: (round(float(_distance(fits.shift[j], float(fits.shift[c]),
+                                                       cycle)), 3), abs(float(fits.shift[j]))))
+        out.chosen.append(c)
+        out.others.append(rest)
+        out.anchor.append(anchor)
+        out.reason.append(reason)
+        ref_shift, ref_sign, anchor = float(fits.shift[c]), float(sign[c]), r
+    return out
+
+
+def _ambiguity_warning(avar: str, fits: _Fits, c: int, others: list[int], reason: str,
+                       previous: tuple[str, float] | None, cycle: float | None) -> str:
+    """The warning for a target whose other candidate shifts fit nearly as well."""
+    j = others[0]
+    apart = float(_distance(fits.shift[j], float(fits.shift[c]), cycle))
+    mirrored = (fits.ncc[j] < 0) != (fits.ncc[c] < 0)
+    motion = (f"the motion mirrors itself about {apart:.1f} frames on" if mirrored
+              else f"the motion repeats about every {apart:.1f} frames")
+    where = (f"{previous[0]}'s {previous[1]:+.2f}" if previous is not None else "0")
+    why = {
+        "nearest": f"as the nearest to {where}",
+        "sign": f"as about as near to {where} and keeping "
+                + (f"{previous[0]}'s sign" if previous is not None else "a positive scale"),
+    }[reason]
+    more = len(others) - 1
+    also = f"; {more} more candidate{'s' if more > 1 else ''}" if more else ""
+    return (
+        f"{avar}: the shift is ambiguous: {fits.shift[j]:+.2f} frames (scale "
+        f"{fits.scale[j]:.3f}, r2 {fits.r2[j]:.3f}) fits nearly as well as {fits.shift[c]:+.2f} "
+        f"(scale {fits.scale[c]:.3f}, r2 {fits.r2[c]:.3f}): {motion}; chose {fits.shift[c]:+.2f} "
+        f"{why}{also} (set min/max shift to pick another)"
+    )
+
+
+def _gain(twice: np.ndarray, once: np.ndarray, w: np.ndarray | None) -> np.ndarray:
+    """Per row, the least-squares gain of ``twice`` (the filter applied once more) over
+    ``once``: how much the filter shrinks the filtered source."""
+    oc = _centered(once, w)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = _rowdot(oc, oc)
+        return np.where(v > 0, _rowdot(_centered(twice, w), oc) / np.where(v > 0, v, 1.0), 1.0)
+
+
 class _BruteFit:
     """Least squares of targets against given source samples, over a frame mask (or all)."""
 
@@ -795,6 +947,11 @@ class _BruteFit:
         self.offset = np.zeros_like(self.scale)
         self.r2 = np.zeros_like(self.scale)
         self.rms = np.zeros_like(self.scale)
+
+    def divide_scale(self, gain: np.ndarray) -> None:
+        """Scales divided by ``gain`` (where it is positive)."""
+        ok = gain > 0
+        self.scale = np.where(ok, self.scale / np.where(ok, gain, 1.0), self.scale)
 
     def refit_offset(self, d_raw: np.ndarray, s_fit: np.ndarray, w: np.ndarray | None) -> None:
         """Offset, r2 and rms against the unfiltered target, for the current scales."""
@@ -823,32 +980,3 @@ def _parabolic(y: np.ndarray, peak: np.ndarray, lags: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         delta = np.where(ok & (curv < 0), 0.5 * (ym - yp) / np.where(curv < 0, curv, -1.0), 0.0)
     return lags[peak] + np.clip(delta, -0.5, 0.5)
-
-
-def _lag_distance(a: int, b: int, cycle: int | None) -> int:
-    dist = abs(int(a) - int(b))
-    return min(dist, cycle - dist) if cycle is not None else dist
-
-
-def _rival_peaks(y: np.ndarray, lags: np.ndarray, peak: np.ndarray, inner: np.ndarray,
-                 cycle: int | None) -> tuple[np.ndarray, np.ndarray]:
-    """Per row, the nearest other local maximum of ``y`` in the window nearly as high as
-    the peak (``AMBIGUITY_RATIO``), and whether there is one.
-
-    ``lags`` extends one past the window each side, so every window lag has both
-    neighbours; ``cycle`` is the loop length in samples (distances wrap) or ``None``.
-    """
-    rows = np.arange(y.shape[0])
-    top = y[rows, peak]
-    left = np.full_like(y, -np.inf)
-    right = np.full_like(y, -np.inf)
-    left[:, 1:] = y[:, :-1]
-    right[:, :-1] = y[:, 1:]
-    dist = np.abs(lags[None, :] - lags[peak][:, None])
-    if cycle is not None:
-        dist = np.minimum(dist, cycle - dist)
-    local = (y >= left) & (y >= right) & inner[None, :] & (dist >= 2)
-    local &= (top[:, None] > 0) & (y >= AMBIGUITY_RATIO * top[:, None])
-    # The nearest such peak is one period of the motion away.
-    j = np.argmin(np.where(local, dist, np.iinfo(np.intp).max), axis=1)
-    return j, local[rows, j]

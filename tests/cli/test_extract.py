@@ -193,3 +193,22 @@ def test_a_tiny_negative_offset_is_written_and_printed_as_zero(
     assert all(np.copysign(1.0, v) > 0 for v in raw)
     assert "-0.0" not in out.read_text()
     assert "-0.000" not in capsys.readouterr().err
+
+
+def test_the_table_shows_another_shift_that_fits_nearly_as_well(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A pure 20-frame sine: delayed 3 frames, it is also the source 7 frames early, mirrored."""
+    t = np.arange(0.0, 120.0)
+    shot = Shot(fps=24.0, start=0.0, end=119.0, avars={
+        "root.rz": BakedAvar(t, 10 * np.sin(2 * np.pi * t / 20.0)),
+        "tail.rz": BakedAvar(t, 5 * np.sin(2 * np.pi * (t - 3.0) / 20.0))})
+    path = tmp_path / "sine.json"
+    save_shot(shot, path)
+    assert main(["extract", str(path), "--source", "root.rz", "--targets", "tail.rz",
+                 "-o", str(tmp_path / "r.json")]) == 0
+    err = capsys.readouterr().err
+    header, row = err.splitlines()[1:3]
+    assert header.endswith("also fits (shift, scale, r2)")
+    assert row.split()[:3] == ["tail.rz", "3.000", "0.5000"]
+    assert row.endswith("-7.00 x-0.5000 r2 1.000 (+4 more)")  # 13, -17, 23, -27 too
+    assert "tail.rz: the shift is ambiguous: -7.00 frames" in err

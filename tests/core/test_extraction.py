@@ -118,19 +118,41 @@ def test_a_loop_is_fitted_on_every_frame_across_the_wrap() -> None:
     assert all(r.r2 > 0.999 for r in ex.rows)
 
 
+def turn(t: np.ndarray) -> np.ndarray:
+    """A slow turn and a drift on the source that the targets do not have."""
+    return 40.0 * np.sin(2 * np.pi * t / 400.0) + 0.1 * t
+
+
+def recipe_best_scales(cutoff: float) -> list[float]:
+    """Per CHAIN target, the scale with which ``scale * highpass(source)(t - shift)`` best
+    reproduces the noise-free target (least squares at the known shift, away from the ends).
+
+    The targets are unfiltered copies of the swim, and the high-pass passes the swim's
+    31-frame sine at about 98.5% only: the recipe needs a scale a little above the copy's.
+    """
+    from recipe_editor.core.filtering import fft_filter
+
+    fine = np.arange(-100.0, 341.0, 0.125)
+    filtered = fft_filter(swim(fine) + turn(fine), "highpass", cutoff, dt=0.125)
+    t = np.arange(1.0, 241.0)
+    inside = (t > cutoff / 2) & (t < 241.0 - cutoff / 2)
+    out = []
+    for shift, scale, _ in CHAIN:
+        a = np.vstack([np.interp(t - shift, fine, filtered), np.ones(t.size)]).T[inside]
+        out.append(float(np.linalg.lstsq(a, scale * swim(t - shift)[inside], rcond=None)[0][0]))
+    return out
+
+
 @pytest.mark.parametrize("seed", [5, 6])
 def test_turning_source_needs_the_highpass(seed: int) -> None:
-    """The source also turns slowly (a drift the targets do not have)."""
-
-    def turn(t: np.ndarray) -> np.ndarray:
-        return 40.0 * np.sin(2 * np.pi * t / 400.0) + 0.1 * t
-
     shot = chain_shot(seed, turn=turn)
     ex = extract_ingredient(shot, "root.rz", NAMES, highpass=48.0)
     assert ex.ingredient.filter is not None
     assert ex.ingredient.filter.type == "highpass"
     assert ex.ingredient.filter.cutoff_period == 48.0
-    assert_chain(ex.rows, shot)
+    assert_chain(ex.rows, shot, scale_rel=1.0)
+    for row, best in zip(ex.rows, recipe_best_scales(48.0), strict=True):
+        assert row.scale == pytest.approx(best, rel=0.02), row
     plain = extract_ingredient(shot, "root.rz", NAMES)
     assert max(abs(r.scale - c[1]) / abs(c[1]) for r, c in zip(plain.rows, CHAIN,
                                                                  strict=True)) > 0.2
@@ -280,9 +302,16 @@ def test_a_periodic_motion_makes_the_shift_ambiguous() -> None:
     })
     ex = extract_ingredient(shot, "a.rz", ["b.rz"])
     assert ex.rows[0].shift == pytest.approx(2.0, abs=1e-3)
-    assert any("ambiguous" in w and "20.0 frames" in w for w in ex.warnings)
+    (warning,) = [w for w in ex.warnings if "ambiguous" in w]
+    assert "repeats about every 20.0 frames" in warning and "nearest to 0" in warning
+    # The window (+-50 frames) holds the same fit 20 and 40 frames either way.
+    alts = sorted(a.shift for a in ex.rows[0].alternatives)
+    assert alts == pytest.approx([-38.0, -18.0, 22.0, 42.0], abs=1e-3)
+    assert all(a.scale == pytest.approx(1.0, rel=1e-3) and a.r2 > 0.999
+               for a in ex.rows[0].alternatives)
     narrow = extract_ingredient(shot, "a.rz", ["b.rz"], min_shift=-5, max_shift=5)
     assert not any("ambiguous" in w for w in narrow.warnings)
+    assert narrow.rows[0].alternatives == ()
     assert AMBIGUITY_RATIO < 1.0
 
 
@@ -374,16 +403,30 @@ def test_a_looping_source_spline_over_several_cycles_is_correlated_as_it_plays()
     assert row.offset == pytest.approx(2.0, abs=0.1)
 
 
-def test_the_bundled_fish_recipe_is_recovered_from_the_shot_it_animates() -> None:
-    """Apply the bundled swim recipe (high-pass, turns on the root) to the bundled fish,
-    then extract each ingredient back from the result with the same high-pass."""
+def bundled_pairs() -> list[tuple[str, str]]:
+    """(recipe stem, example shot stem) for every bundled recipe: the shot of its character."""
+    from recipe_editor.io.recipe_json import load_recipe
+    from recipe_editor.io.shots import load_shot
+    from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
+
+    shots = {load_shot(p).character: p.stem for p in sorted(EXAMPLE_SHOTS.glob("*.json"))}
+    return [(p.stem, shots[load_recipe(p).character])
+            for p in sorted((RESOURCES / "recipes").glob("*.json"))]
+
+
+@pytest.mark.parametrize(("recipe_stem", "shot_stem"), bundled_pairs())
+def test_every_bundled_recipe_is_recovered_from_the_shot_it_animates(
+        recipe_stem: str, shot_stem: str) -> None:
+    """Apply the bundled recipe to its example shot, then extract each ingredient back from
+    the result with the same source, targets (in the recipe's order) and high-pass: every
+    shift within 0.15 frame and scale within 1.5%, sign included (1% with a high-pass)."""
     from recipe_editor.core.recipe import applied_shot
     from recipe_editor.io.recipe_json import load_recipe
     from recipe_editor.io.shots import load_shot
-    from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT
+    from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
 
-    recipe = load_recipe(DEFAULT_RECIPE)
-    shot = applied_shot(recipe, load_shot(DEFAULT_SHOT))
+    recipe = load_recipe(RESOURCES / "recipes" / f"{recipe_stem}.json")
+    shot = applied_shot(recipe, load_shot(EXAMPLE_SHOTS / f"{shot_stem}.json"))
     t = shot.frames()
     for ing in recipe.ingredients:
         cutoff = ing.filter.cutoff_period if ing.filter is not None else None
@@ -391,9 +434,39 @@ def test_the_bundled_fish_recipe_is_recovered_from_the_shot_it_animates() -> Non
                                 highpass=cutoff)
         for tgt, row in zip(ing.targets, ex.rows, strict=True):
             span = float(np.ptp(shot.avars[tgt.avar].eval(t)))
-            assert row.shift == pytest.approx(tgt.shift, abs=0.1), row
-            assert row.scale == pytest.approx(tgt.scale, rel=0.02), row
+            assert row.shift == pytest.approx(tgt.shift, abs=0.15), row
+            assert row.scale == pytest.approx(tgt.scale, rel=0.01 if cutoff else 0.015), row
             assert row.offset == pytest.approx(tgt.offset, abs=0.01 * span), row
+            assert row.r2 > 0.999, row
+
+
+def test_the_dino_recipe_extracted_back_animates_another_shot_as_the_bundled_one() -> None:
+    """A recipe that only fits its own shot is wrong: extracted from the applied dino walk,
+    it must animate a walk that stops at frame 100 as the bundled recipe does."""
+    from recipe_editor.core.recipe import applied_shot, apply_recipe
+    from recipe_editor.core.recipe_types import Recipe
+    from recipe_editor.io.recipe_json import load_recipe
+    from recipe_editor.io.shots import load_shot
+    from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
+
+    recipe = load_recipe(RESOURCES / "recipes" / "dino_tail_walk.json")
+    shot = load_shot(EXAMPLE_SHOTS / "dino_tail_walk.json")
+    example = applied_shot(recipe, shot)
+    extracted = Recipe("back", tuple(
+        extract_ingredient(example, ing.source, [tg.avar for tg in ing.targets],
+                           name=ing.name).ingredient for ing in recipe.ingredients))
+    stopped = shot
+    for ing in recipe.ingredients:
+        src = shot.avars[ing.source]
+        assert isinstance(src, Spline)
+        knots = tuple(k for k in src.knots if k.time <= 101.0)
+        stopped = stopped.with_avar(ing.source, Spline(knots))
+    t = stopped.frames()
+    want = apply_recipe(recipe, stopped)
+    got = apply_recipe(extracted, stopped)
+    assert set(got) == set(want)
+    for avar, spline in want.items():
+        assert np.max(np.abs(got[avar].eval(t) - spline.eval(t))) < 0.05, avar
 
 
 def test_highpass_in_a_loop_is_periodic() -> None:
@@ -407,3 +480,120 @@ def test_highpass_in_a_loop_is_periodic() -> None:
     shot = chain_shot(11, motion=lambda u: loop_swim(u, period), times=t, loop=True, turn=sway)
     ex = extract_ingredient(shot, "root.rz", NAMES, highpass=64.0)
     assert_chain(ex.rows, shot)
+
+
+# ------------------------------------------------------------- cyclic motion: the chain decides
+
+def stroke_spline(period: float, values: Sequence[float], cycles: int = 1) -> Spline:
+    """A looping spline keyed like a blocked swim: ``values`` evenly over each stroke, the
+    strokes repeated ``cycles`` times over its knot span, closed at the seam."""
+    per = len(values)
+    h = period / per
+    v = np.asarray(values, dtype=float)
+    # Slopes of the periodic sequence, so that every stroke is the same curve.
+    slopes = (np.roll(v, -1) - np.roll(v, 1)) / (2 * h)
+    knots = tuple(Knot(i * h, float(v[i % per]), pre_tan_width=h / 3,
+                       pre_tan_slope=float(slopes[i % per]), post_tan_width=h / 3,
+                       post_tan_slope=float(slopes[i % per])) for i in range(per * cycles + 1))
+    loop = Extrapolation(ExtrapMode.LOOP_REPEAT)
+    return Spline(knots, loop, loop)
+
+
+def symmetric_stroke(rng: np.random.Generator, keys: int) -> list[float]:
+    """Key values whose second half-stroke mirrors the first (a symmetric swim or sway)."""
+    half = list(rng.uniform(4.0, 20.0, keys // 2) * np.where(np.arange(keys // 2) == 0, 1, 0.6))
+    return half + [-v for v in half]
+
+
+def applied_chain(source: Spline, shot: Shot, targets: Sequence[tuple[float, float, float]]
+                  ) -> tuple[Shot, list[str]]:
+    """``shot`` with targets ``seg<i>.rz`` authored by a recipe of (shift, scale, offset)."""
+    from recipe_editor.core.recipe import applied_shot
+    from recipe_editor.core.recipe_types import Ingredient, Recipe, Target
+
+    names = [f"seg{i}.rz" for i in range(len(targets))]
+    ing = Ingredient("chain", "root.rz", tuple(
+        Target(n, scale, offset, shift) for n, (shift, scale, offset) in
+        zip(names, targets, strict=True)))
+    base = shot.with_avar("root.rz", source)
+    return applied_shot(Recipe("chain", (ing,)), base), names
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), looped=st.booleans(), symmetric=st.booleans())
+def test_random_cyclic_chains_are_recovered_past_half_a_period(
+        seed: int, looped: bool, symmetric: bool) -> None:
+    """Strokes of 16-40 frames, delays growing down the chain (steps up to a seventh of a
+    stroke) to past half the stroke period, some targets mirrored: applied, then extracted
+    back, every shift within 0.15 frame and every scale within 1.5%, sign included."""
+    rng = np.random.default_rng(seed)
+    period = float(rng.integers(16, 41))
+    keys = int(rng.choice([2, 4, 6]))
+    values = symmetric_stroke(rng, keys) if symmetric else list(rng.uniform(-20, 20, keys))
+    cycles = 3
+    source = stroke_spline(period, values, cycles)
+    if looped:  # one loop of three strokes
+        shot = Shot(fps=24, start=0, end=cycles * period - 1, loop=True)
+    else:  # the loop played for about five strokes, correlated as it plays
+        shot = Shot(fps=24, start=0, end=5 * period + float(rng.integers(0, 8)))
+    delays = [float(rng.uniform(0.0, period / 8))]
+    while delays[-1] < 0.55 * period:
+        delays.append(delays[-1] + float(rng.uniform(period / 24, period / 7)))
+    chain = [(d, float(rng.uniform(0.3, 2.5) * (-1 if rng.random() < 0.2 else 1)),
+              float(rng.uniform(-10, 10))) for d in delays]
+    example, names = applied_chain(source, shot, chain)
+    ex = extract_ingredient(example, "root.rz", names)
+    for row, (shift, scale, _) in zip(ex.rows, chain, strict=True):
+        assert row.shift == pytest.approx(shift, abs=0.15), (row, chain)
+        assert row.scale == pytest.approx(scale, rel=0.015), (row, chain)
+
+
+def test_cyclic_chain_rows_and_warnings_name_the_other_candidates() -> None:
+    """A symmetric 20-frame sway: a shift s fits as well as s - 10 mirrored and s +- 20."""
+    source = stroke_spline(20.0, [10.0, -10.0], cycles=4)
+    chain = [(2.0, 0.6, 0.0), (5.0, 0.8, 1.0), (8.0, 1.2, 0.0)]
+    example, names = applied_chain(source, Shot(fps=24, start=0, end=160), chain)
+    ex = extract_ingredient(example, "root.rz", names)
+    assert [r.shift for r in ex.rows] == pytest.approx([2.0, 5.0, 8.0], abs=1e-3)
+    assert [r.scale for r in ex.rows] == pytest.approx([0.6, 0.8, 1.2], rel=1e-4)
+    last = ex.rows[2]
+    alts = sorted((round(a.shift, 3), round(a.scale, 4)) for a in last.alternatives)
+    # Every 10 frames within the +-40 window, mirrored at odd multiples.
+    assert alts == [(-32.0, 1.2), (-22.0, -1.2), (-12.0, 1.2), (-2.0, -1.2), (18.0, -1.2),
+                    (28.0, 1.2), (38.0, -1.2)]
+    assert all(a.r2 > 0.9999 for a in last.alternatives)
+    (warning,) = [w for w in ex.warnings if w.startswith("seg2.rz")]
+    # The nearest other candidate, its numbers, why this one was chosen.
+    assert "-2.00 frames (scale -1.200, r2 1.000) fits nearly as well as +8.00" in warning
+    assert "mirrors itself about 10.0 frames on" in warning
+    assert "nearest to seg1.rz's +5.00" in warning and "6 more candidates" in warning
+
+
+def test_a_tie_keeps_the_previous_targets_sign() -> None:
+    """The first target delayed exactly a quarter of a symmetric stroke: +5 (scale 1) and
+    -5 mirrored fit as well and are as near 0: the positive scale is kept."""
+    source = stroke_spline(20.0, [10.0, -10.0], cycles=4)
+    example, names = applied_chain(source, Shot(fps=24, start=0, end=160),
+                                   [(5.0, 1.0, 0.0), (7.0, -1.0, 0.0), (8.0, -1.0, 0.0)])
+    ex = extract_ingredient(example, "root.rz", names)
+    assert ex.rows[0].shift == pytest.approx(5.0, abs=1e-3) and ex.rows[0].scale > 0
+    assert "keeping a positive scale" in ex.warnings[0]
+    # A mirrored target continues the chain with its sign, and the next one keeps it.
+    assert [r.shift for r in ex.rows[1:]] == pytest.approx([7.0, 8.0], abs=1e-3)
+    assert all(r.scale == pytest.approx(-1.0, rel=1e-4) for r in ex.rows[1:])
+
+
+def test_a_clearly_better_fit_wins_over_continuity() -> None:
+    """Strokes that are not symmetric: a mirrored fin (scale -0.9 at +2) listed after tail
+    joints at +6 and +7 is found mirrored, not as the nearer +10 (positive) that a mirror
+    half a stroke on would give, because that fits clearly worse."""
+    source = stroke_spline(16.0, [12.0, 6.0, -10.0, 0.0], cycles=4)
+    example, names = applied_chain(source, Shot(fps=24, start=0, end=128),
+                                   [(6.0, 1.0, 0.0), (7.0, 1.1, 0.0), (2.0, -0.9, 12.0)])
+    ex = extract_ingredient(example, "root.rz", names)
+    fin = ex.rows[2]
+    assert fin.shift == pytest.approx(2.0, abs=1e-3)
+    assert fin.scale == pytest.approx(-0.9, rel=1e-4)
+    # Only whole strokes away does the fin fit as well, mirrored too.
+    assert sorted(round(a.shift, 2) for a in fin.alternatives) == [-30.0, -14.0, 18.0]
+    assert all(a.scale < 0 for a in fin.alternatives)

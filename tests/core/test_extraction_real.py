@@ -8,6 +8,7 @@ target's r2 may fall at most 0.02 under it and its shift move at most half a fra
 
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 from dataclasses import replace
@@ -17,7 +18,7 @@ import numpy as np
 import pytest
 
 from recipe_editor.cli import main as cli_main
-from recipe_editor.core.extraction import Extraction, extract_ingredient
+from recipe_editor.core.extraction import LOW_R2, Extraction, extract_ingredient
 from recipe_editor.core.fitting import fit_spline
 from recipe_editor.core.recipe import apply_recipe
 from recipe_editor.core.recipe_types import Recipe
@@ -51,7 +52,7 @@ MEASURED: dict[str, list[tuple[float, float]]] = {
                          (7.73, 0.921), (8.66, 0.921)],
     "qfox_tail_Idle_HitReact1": [(0.50, 0.998), (1.06, 0.987), (0.94, 0.987), (0.94, 0.987),
                                  (0.94, 0.987)],
-    "qfox_tail_Death": [(2.36, 0.940), (-8.00, 0.763), (5.07, 0.951), (6.53, 0.961),
+    "qfox_tail_Death": [(2.36, 0.940), (5.00, 0.841), (5.07, 0.951), (6.53, 0.961),
                         (7.00, 0.974), (0.00, 1.000)],
     "qfox_earL_Gallop": [(1.49, 0.976), (3.16, 0.925)],
     "qfox_earL_Gallop_Jump": [(1.52, 0.992), (2.46, 0.981)],
@@ -108,6 +109,37 @@ def test_extraction_matches_what_was_measured(stem: str) -> None:
         # Unfiltered, the fit's r2 is the square of the correlation at the chosen shift.
         assert row.ncc == pytest.approx(np.sign(row.scale) * np.sqrt(max(row.r2, 0.0)),
                                         abs=1e-6)
+
+
+def motion_period(shot: Shot, source: str) -> float:
+    """The source's dominant period in frames: the strongest bin of its power spectrum (of
+    the loop, or of the detrended, Hann-windowed clip zero-padded eight times)."""
+    x = np.asarray(shot.avars[source].eval(shot.frames()), dtype=float)
+    x = x - x.mean()
+    if shot.loop:
+        size = x.size
+    else:
+        frames = np.arange(x.size)
+        x = (x - np.polyval(np.polyfit(frames, x, 1), frames)) * np.hanning(x.size)
+        size = 8 * x.size
+    power = np.abs(np.fft.rfft(x, size)) ** 2
+    return size / float(np.argmax(power[1:]) + 1)
+
+
+@pytest.mark.parametrize("stem", CLIPS)
+def test_lags_never_jump_half_a_period_between_neighbours(stem: str) -> None:
+    """Down the chain, neighbouring joints that are delayed copies (r2 >= LOW_R2, not flat)
+    differ in shift by less than half the motion's period (circularly in a loop)."""
+    shot, ex = extract_clip(stem)
+    period = motion_period(shot, ex.ingredient.source)
+    fitting = [r if r.r2 >= LOW_R2 and r.scale != 0.0 else None for r in ex.rows]
+    for a, b in itertools.pairwise(fitting):
+        if a is None or b is None:
+            continue
+        jump = abs(b.shift - a.shift)
+        if shot.loop:
+            jump = min(jump, shot.end - shot.start + 1.0 - jump)
+        assert jump < period / 2, (a, b, period)
 
 
 def test_follow_through_lag_grows_down_the_fox_tail_while_eating() -> None:
@@ -243,12 +275,13 @@ def test_the_example_recipe_rebuilds_the_tail() -> None:
 
 
 def markdown_table() -> str:
-    """The real-animation table of ``docs/extraction.md``."""
+    """The real-animation table of ``docs/extraction.md`` ("z": no -0.00)."""
     sanity = {(s["file"], s["detail"]): s for s in MANIFEST["sanity"]}
     lines = [
         "| clip | target | shift | scale | offset | r2 fit | r2 formula | r2 apply_recipe "
-        "| README lag~ | README r2 | README lag@max\\|NCC\\| (scale, r2) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| also fits (shift, scale, r2) | README lag~ | README r2 "
+        "| README lag@max\\|NCC\\| (scale, r2) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for stem in CLIPS:
         shot, ex = extract_clip(stem)
@@ -256,12 +289,36 @@ def markdown_table() -> str:
         t = shot.frames()
         for row, f_r2 in zip(ex.rows, formula_r2(shot, ex), strict=True):
             a_r2 = r2(shot.avars[row.avar].eval(t), applied[row.avar].eval(t))
+            also = ", ".join(f"{a.shift:z.2f} ({a.scale:z.3f}, {a.r2:.3f})"
+                             for a in row.alternatives)
             s = sanity.get((f"{stem}.csv", row.avar))
-            readme = (f"{s['lag_frac']:.2f} | {s['r2']:.3f} | {s['lag_absmax']} "
-                      f"({s['scale_absmax']:.2f}, {s['r2_absmax']:.3f})") if s else "| |"
+            readme = (f"{s['lag_frac']:z.2f} | {s['r2']:.3f} | {s['lag_absmax']} "
+                      f"({s['scale_absmax']:z.2f}, {s['r2_absmax']:.3f})") if s else "| |"
             lines.append(
-                f"| {stem} | {row.avar} | {row.shift:.2f} | {row.scale:.3f} | {row.offset:.2f} "
-                f"| {row.r2:.3f} | {f_r2:.3f} | {a_r2:.3f} | {readme} |")
+                f"| {stem} | {row.avar} | {row.shift:z.2f} | {row.scale:z.3f} "
+                f"| {row.offset:z.2f} | {row.r2:.3f} | {f_r2:.3f} | {a_r2:.3f} | {also} "
+                f"| {readme} |")
+    return "\n".join(lines)
+
+
+def jump_table() -> str:
+    """Per clip: the source's period and the largest shift change between neighbouring
+    joints that are delayed copies (what ``test_lags_never_jump_half_a_period_between_
+    neighbours`` bounds)."""
+    lines = ["| clip | period (frames) | largest jump between fitting neighbours |",
+             "|---|---|---|"]
+    for stem in CLIPS:
+        shot, ex = extract_clip(stem)
+        fitting = [r if r.r2 >= LOW_R2 and r.scale != 0.0 else None for r in ex.rows]
+        jumps = []
+        for a, b in itertools.pairwise(fitting):
+            if a is not None and b is not None:
+                jump = abs(b.shift - a.shift)
+                if shot.loop:
+                    jump = min(jump, shot.end - shot.start + 1.0 - jump)
+                jumps.append(jump)
+        worst = f"{max(jumps):.2f}" if jumps else "-"
+        lines.append(f"| {stem} | {motion_period(shot, ex.ingredient.source):.1f} | {worst} |")
     return "\n".join(lines)
 
 
@@ -270,3 +327,5 @@ if __name__ == "__main__":
         write_example()
     else:
         print(markdown_table())
+        print()
+        print(jump_table())
