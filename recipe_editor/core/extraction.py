@@ -56,9 +56,11 @@ AMBIGUITY_RATIO = 0.95
 #: A candidate farther from the previous target's shift than the nearest one by at most
 #: this fraction of the distance between the two is about as near.
 CONTINUITY_TIE = 0.25
-#: Candidates whose fit (r2) is within this of a target's best are chosen between by the
-#: chain; one that fits better by more wins outright.
-NEAR_R2 = 0.02
+#: Candidates fit nearly as well as a target's best when their residual (1 - r2) is at
+#: most NEAR_RESIDUAL times the best's plus NEAR_R2: the chain chooses between those;
+#: one that fits clearly better than all others wins outright.
+NEAR_RESIDUAL = 2.0
+NEAR_R2 = 0.005
 #: Fits below this r2 are reported as warnings.
 LOW_R2 = 0.9
 #: The fractional shift is refined to this many frames.
@@ -80,8 +82,8 @@ class ExtractionError(ValueError):
 
 @dataclass(frozen=True, slots=True)
 class Alternative:
-    """Another shift that fits nearly as well as the chosen one (r2 within ``NEAR_R2`` of
-    the best), with the fit it gives."""
+    """Another shift that fits nearly as well as the chosen one (see ``NEAR_RESIDUAL``),
+    with the fit it gives."""
 
     shift: float
     scale: float
@@ -711,8 +713,7 @@ def extract_ingredient(
         lags = np.arange(lo - 1, hi + 2)
         corr = _Correlation(x, d[active], periodic, int(np.max(np.abs(lags))))
         ncc_all = corr.ncc(lags)
-        inner = (lags >= lo) & (lags <= hi)
-        rows, cols = _peak_candidates(ncc_all, inner)
+        rows, cols = _peak_candidates(ncc_all)
         k = lags[cols].astype(float)
         sign = np.where(ncc_all[rows, cols] < 0, -1.0, 1.0)
         b_lo = np.maximum((k - 1.0) * grid.dt, win.lo_frames)
@@ -814,28 +815,45 @@ class _Fits:
     rms: np.ndarray
 
 
-def _peak_candidates(ncc: np.ndarray, inner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _peak_candidates(ncc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(row, column) of every candidate shift, rows ascending: per row, the local maxima of
-    ``|ncc|`` inside the window that reach ``AMBIGUITY_RATIO`` of the row's best.
+    ``|ncc|`` inside the window whose peak (interpolated between lags) reaches
+    ``AMBIGUITY_RATIO`` of the row's best.
 
-    The best is always one.  Of two peaks of one sign two lags apart (a wiggle on one
-    broad peak) only the higher is kept.
+    The first and last columns are the lags just outside the window.  The best is always a
+    candidate.  Of two peaks of one sign two lags apart (a wiggle on one broad
+    peak) only the higher is kept.
     """
-    a = np.where(inner[None, :], np.abs(ncc), -np.inf)
-    left = np.full_like(a, -np.inf)
-    right = np.full_like(a, -np.inf)
-    left[:, 1:] = a[:, :-1]
-    right[:, :-1] = a[:, 1:]
-    best = a.max(axis=1, keepdims=True)
-    # Strict on the left: a plateau counts once, at its first lag.
-    cand = inner[None, :] & (a > left) & (a >= right) & (a >= AMBIGUITY_RATIO * best)
-    same = np.sign(ncc[:, :-2]) == np.sign(ncc[:, 2:])
-    pair = cand[:, :-2] & cand[:, 2:] & same
-    lower_right = pair & (a[:, 2:] <= a[:, :-2])
-    cand[:, 2:] &= ~lower_right
-    cand[:, :-2] &= ~(pair & ~lower_right)
-    rows, cols = np.nonzero(cand)
-    return rows, cols
+    a = np.abs(ncc)
+    mid, before, after = a[:, 1:-1], a[:, :-2], a[:, 2:]
+    # Strict on the left: a plateau counts once, at its first lag.  The lags just outside
+    # the window do not count: a peak on its edge is a local maximum of the window.
+    local = mid >= after
+    local &= mid > before
+    local[:, 0] = mid[:, 0] >= after[:, 0] if mid.shape[1] > 1 else True
+    local[:, -1] = mid[:, -1] > before[:, -1] if mid.shape[1] > 1 else True
+    rows, cols = np.nonzero(local)
+    cols = cols + 1
+    # A fast motion's true peak can fall between lags, its samples well below it: compare
+    # the heights of parabolas through each peak and its two neighbours, not the samples.
+    a0, am, ap = a[rows, cols], a[rows, cols - 1], a[rows, cols + 1]
+    curv = am - 2.0 * a0 + ap
+    # Only at a maximum of the samples themselves (not a window edge short of one), whose
+    # parabola peaks within half a lag of it.
+    top = (a0 >= am) & (a0 >= ap) & (curv < 0)
+    height = a0 + np.where(top, -0.125 * (am - ap) ** 2 / np.where(top, curv, -1.0), 0.0)
+    best = np.full(ncc.shape[0], -np.inf)
+    np.maximum.at(best, rows, height)
+    keep = height >= AMBIGUITY_RATIO * best[rows]
+    rows, cols, height = rows[keep], cols[keep], height[keep]
+    # Neighbouring entries (sorted by row, then column) two lags apart with one sign.
+    sign = ncc[rows, cols] < 0
+    pair = (rows[1:] == rows[:-1]) & (cols[1:] - cols[:-1] == 2) & (sign[1:] == sign[:-1])
+    lower_right = pair & (height[1:] <= height[:-1])
+    drop = np.zeros(rows.size, dtype=bool)
+    drop[1:] |= lower_right
+    drop[:-1] |= pair & ~lower_right
+    return rows[~drop], cols[~drop]
 
 
 @dataclass(frozen=True)
@@ -857,8 +875,9 @@ def _distance(a: np.ndarray | float, b: float, cycle: float | None) -> np.ndarra
 def _choose_along_chain(fits: _Fits, count: int, cycle: float | None) -> _Choice:
     """Choose each target's shift among its candidates, walking down the chain.
 
-    Only candidates whose r2 is within ``NEAR_R2`` of the target's best are eligible:
-    one that fits clearly better wins whatever its lag or sign (a mirrored fin).
+    Only candidates that fit nearly as well as the target's best (``NEAR_RESIDUAL``,
+    ``NEAR_R2``) are eligible: one that fits clearly better wins whatever its lag or
+    sign (a mirrored fin).
     Delays grow smoothly down a chain, so among the eligible each target takes the one
     nearest the previous target's shift (the first target: nearest 0).  Those about as
     near as it (farther by at most ``CONTINUITY_TIE`` of the distance between the two)
@@ -876,8 +895,8 @@ def _choose_along_chain(fits: _Fits, count: int, cycle: float | None) -> _Choice
         if idx.size == 1:
             c = int(idx[0])
         else:
-            q = quality[idx]
-            eligible = q >= q.max() - NEAR_R2
+            residual = 1.0 - quality[idx]
+            eligible = residual <= NEAR_RESIDUAL * residual.min() + NEAR_R2
             dist = np.where(eligible, _distance(fits.shift[idx], ref_shift, cycle), np.inf)
             j0 = int(np.argmin(dist))
             sep = _distance(fits.shift[idx], float(fits.shift[idx[j0]]), cycle)

@@ -6,7 +6,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from recipe_editor.core.extraction import (
@@ -521,6 +521,9 @@ def applied_chain(source: Spline, shot: Shot, targets: Sequence[tuple[float, flo
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), looped=st.booleans(), symmetric=st.booleans())
+# Six keys alternating about every 3 frames: the true peak falls between two lags whose
+# NCC samples are well below the mirrored one's.
+@example(seed=88815506, looped=False, symmetric=False)
 def test_random_cyclic_chains_are_recovered_past_half_a_period(
         seed: int, looped: bool, symmetric: bool) -> None:
     """Strokes of 16-40 frames, delays growing down the chain (steps up to a seventh of a
