@@ -261,7 +261,7 @@ def read_usd(path: str | os.PathLike[str]) -> Shot:
     """Read a shot from an OpenUSD file, or raise :class:`LoadError` with every problem."""
     from pxr import Tf, Ts
 
-    # Ts warns on reading splines about features we never use (inner loops); errors
+    # Ts warns on reading splines about deprecated features (inner loops); errors
     # still raise and become Problems. The crate reader re-authors knots under the
     # current anti-regression mode, which would shorten wide tangents: read them as stored.
     # A damaged .usdc opens, then fails when a value is unpacked: Tf posts an error (which the

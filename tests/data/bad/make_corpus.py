@@ -403,6 +403,19 @@ def "fish"
                                      "[-1000000000000, 1000000000000]", "/fish/root.rz"),
         "usd_hermite_spline.usda": (USDA.replace("bezier,", "hermite,"),
                                     "only Bezier splines convert", "/fish/root.rz"),
+        # OpenUSD extrapolates from the authored knot at the looped interval's end, which the
+        # loops hide inside it: no knots give that curve (docs/splines.md).
+        "usd_inner_loops_unlike_their_bake.usda": (USDA.replace("""            bezier,
+            1: 0; pre (2, 0); post curve (2, 1.5),
+            13: 12; post linear,
+            25: -3; post held,""", """            bezier,
+            post: sloped(0.5),
+            loop: (5, 13, 1, 0, 1.5),
+            1: 0; post linear,
+            5: 5; post linear,
+            9: -3; post linear,
+            13: 2; post linear,"""), "inner loops evaluate in OpenUSD unlike the knots OpenUSD "
+                                     "bakes from them", "/fish/root.rz"),
         "usd_bad_metadata_json.usda": (USDA.replace('    defaultPrim = "fish"', """    \
 customLayerData = {
         dictionary recipe_editor = {
