@@ -66,7 +66,7 @@ def make_window(qtbot: Any) -> Iterator[Callable[..., Any]]:
         window.show()
         qtbot.waitExposed(window)
         if window.chain_view.isVisible():
-            qtbot.waitUntil(lambda: window.chain_view.render_count > 0, timeout=10000)
+            qtbot.waitUntil(lambda: window.chain_view.render_count > 0, timeout=30000)
         made.append(window)
         return window
 

@@ -51,6 +51,9 @@ def _needs_opengl(qapp):
     context.doneCurrent()
 
 CHAIN = ("root", "spine1", "spine2", "tail")
+#: How long a test waits for a frame from the render process: VTK's software GL can take
+#: seconds on a loaded 2-core machine (pytest-qt's default of 5 s timed out there).
+FRAME_WAIT_MS = 30000
 
 
 def _rig() -> Rig:
@@ -95,13 +98,14 @@ def view(qtbot):
     widget.resize(480, 360)
     widget.show()
     qtbot.waitExposed(widget)
-    qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending)
+    _settle(qtbot, widget, 0)
     yield widget
     widget.shutdown()
 
 
 def _settle(qtbot, view: ChainView, before: int) -> None:
-    qtbot.waitUntil(lambda: view.render_count > before and not view.render_pending)
+    qtbot.waitUntil(lambda: view.render_count > before and not view.render_pending,
+                    timeout=FRAME_WAIT_MS)
 
 
 def test_builds_joints_bones_and_body(view):
@@ -269,7 +273,7 @@ def test_a_character_without_a_rig_shows_nothing_posed(qtbot):
     widget = ChainView(doc)
     qtbot.addWidget(widget)
     widget.show()
-    qtbot.waitUntil(lambda: widget.render_count > 0)
+    qtbot.waitUntil(lambda: widget.render_count > 0, timeout=FRAME_WAIT_MS)
     assert widget.rig is None
     assert widget.joint_positions().shape == (0, 3)
     doc.set_frame(5.0)
@@ -307,7 +311,7 @@ def test_a_travelling_character_is_followed(qtbot):
     widget = ChainView(doc)
     qtbot.addWidget(widget)
     widget.show()
-    qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending)
+    _settle(qtbot, widget, 0)
     try:
         assert widget.follow
         focal = np.array(widget.plotter.camera.focal_point)
@@ -340,7 +344,7 @@ def test_every_bundled_example_poses_its_rig(qtbot, name):
     qtbot.addWidget(widget)
     widget.resize(320, 240)
     widget.show()
-    qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending)
+    _settle(qtbot, widget, 0)
     try:
         mid = float(round((doc.shot.start + doc.shot.end) / 2))
         doc.set_frame(mid)
@@ -384,7 +388,7 @@ def test_without_the_render_process_the_view_draws_itself(qtbot, monkeypatch):
     monkeypatch.setattr(cv, "shared_link", lambda: None)
     doc = _document()
     widget = _shown(qtbot, doc)
-    qtbot.waitUntil(lambda: widget.render_count > 0 and not widget.render_pending)
+    _settle(qtbot, widget, 0)
     try:
         assert widget.renders_in_process
         assert _lit_fraction(widget) > 0.01

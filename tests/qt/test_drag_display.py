@@ -103,7 +103,7 @@ def test_mid_drag_the_3d_picture_follows(window, qtbot):
         QTest.mouseMove(vp, start + QPoint(0, dy))
     count = view.render_count
     qtbot.waitUntil(lambda: view.render_count > count and not view.render_pending,
-                    timeout=10000)
+                    timeout=30000)
     assert doc.session is not None  # still dragging
     during = _painted(view)
     changed = (np.abs(during - before).sum(axis=-1) > 30).mean()
