@@ -6,7 +6,10 @@ Writes ``resources/rigs/{fish,tentacle,dino_tail,human_spine}.json``,
 ``example_shots/{fish_swim_turns,tentacle_wave,dino_tail_walk,spine_breathing}.json``
 and ``resources/recipes/{fish_swim,tentacle_wave,dino_tail_walk,spine_breathing}.json``,
 plus rigs for the real-animation characters (``qfox_tail``, ``qhusky_tail``, ``qfox_earL``,
-``khronosfox_tail``, ``cmu_spine``) so shots imported from those clips can be posed.
+``khronosfox_tail``, ``cmu_spine``) so shots imported from those clips can be posed, and
+the real character example ``example_shots/fox/`` (:func:`write_fox`): the Quaternius
+fox's Gallop clip with the tail recipe ``resources/recipes/fox_gallop_tail.json``
+extracted from its Walk clip.
 Each shot is rough blocking: one to three hand-animated source avars, keyed
 sparsely at the extremes of the motion with curve tangents, the way an animator
 blocks a cycle.  The recipes duplicate them down the chain.  Nothing here is
@@ -479,6 +482,64 @@ def write_all(shots_dir: Path = EXAMPLE_SHOTS, resources: Path = RESOURCES) -> l
     return written
 
 
+#: The real character example: the artist's file (CC0, see ``fox/README.md``), the clip the
+#: shot holds, the clip the recipe is learnt from, and the body sway that drives the tail.
+FOX_FILE = "quaternius_fox.glb"
+FOX_SHOT, FOX_RECIPE = "fox_gallop", "fox_gallop_tail"
+FOX_SOURCE = "Torso2.rz"
+FOX_TARGETS = tuple(f"Tail{i}.rz" for i in range(2, 9))
+
+
+def fox_example(glb: Path) -> tuple[Shot, Rig, Recipe]:
+    """The fox's Gallop as a looping shot (every key baked), its rig, and the tail recipe
+    extracted from its Walk: the tail sways after the body (``Torso2.rz``), later and wider
+    down the chain. Both clips are one cycle, so both shots loop."""
+    from recipe_editor.core.extraction import extract_ingredient
+    from recipe_editor.io.character import clip_shot, read_character
+
+    character = read_character(glb)
+    walk = replace(clip_shot(character, "Walk"), loop=True)
+    # The walk's sway cycle is 32 frames: the tail lags the body by about a quarter of it.
+    extraction = extract_ingredient(walk, FOX_SOURCE, list(FOX_TARGETS), min_shift=0.0,
+                                    max_shift=14.0, name="tail_sway")
+    recipe = Recipe(name=FOX_RECIPE, ingredients=(extraction.ingredient,),
+                    character=character.rig.character,
+                    description="Extracted from the Quaternius fox's Walk clip: the tail "
+                    "(Tail2-Tail8.rz) sways after the body's Torso2.rz.")
+    gallop = clip_shot(character, "Gallop")
+    rig = character.rig
+    rig_file = f"{rig.name}.rig.json"
+    if rig.skin is not None:
+        rig = replace(rig, skin=replace(rig.skin, source=glb.name))
+    metadata = {**gallop.metadata, "source": {**gallop.metadata["source"], "file": glb.name},
+                "rig": rig_file, "recipe": FOX_RECIPE,
+                "credit": "Fox by Quaternius, Ultimate Animated Animal Pack (CC0 1.0)"}
+    shot = replace(gallop, name=FOX_SHOT, loop=True, metadata=metadata)
+    return shot, rig, recipe
+
+
+def write_fox(shots_dir: Path = EXAMPLE_SHOTS, resources: Path = RESOURCES,
+              glb: Path | None = None) -> list[Path]:
+    """Write the fox example's shot and rig into ``shots_dir/fox/`` (beside the artist's
+    file, copied there when ``glb`` is another) and its recipe; returns the paths written."""
+    import shutil
+
+    folder = shots_dir / "fox"
+    folder.mkdir(parents=True, exist_ok=True)
+    source = glb or EXAMPLE_SHOTS / "fox" / FOX_FILE
+    if source.resolve() != (folder / FOX_FILE).resolve():
+        shutil.copyfile(source, folder / FOX_FILE)
+    shot, rig, recipe = fox_example(folder / FOX_FILE)
+    rig_path = folder / shot.metadata["rig"]
+    save_rig(rig, rig_path)
+    shot_path = folder / f"{FOX_SHOT}.json"
+    save_shot(shot, shot_path)
+    (resources / "recipes").mkdir(parents=True, exist_ok=True)
+    recipe_path = resources / "recipes" / f"{FOX_RECIPE}.json"
+    save_recipe(recipe, recipe_path)
+    return [shot_path, rig_path, recipe_path]
+
+
 if __name__ == "__main__":
-    for p in write_all():
+    for p in [*write_all(), *write_fox()]:
         print(p, file=sys.stderr)
