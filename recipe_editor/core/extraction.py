@@ -626,7 +626,7 @@ def _check_names(shot: Shot, source: str, targets: Sequence[str]) -> None:
         seen.add(t)
     # An empty spline has no value anywhere (it evaluates to NaN, like Ts's "no value").
     empty = [a for a in (source, *targets)
-             if isinstance(known[a], Spline) and not known[a].knots]
+             if isinstance(curve := known[a], Spline) and not curve.knot_count]
     if empty:
         raise ExtractionError(f"avar {empty[0]!r} has no knots: there is no motion to extract")
 
@@ -779,9 +779,9 @@ def extract_ingredient(
 
     out_rows: list[ExtractionRow] = []
     out_targets: list[Target] = []
-    for i, avar in enumerate(targets):
-        row = ExtractionRow(avar, float(shift[i]), float(scale[i]), float(offset[i]),
-                            float(r2[i]), float(rms[i]), float(ncc[i]), alternatives[i])
+    for j, avar in enumerate(targets):
+        row = ExtractionRow(avar, float(shift[j]), float(scale[j]), float(offset[j]),
+                            float(r2[j]), float(rms[j]), float(ncc[j]), alternatives[j])
         for what, value, limit in (("scale", row.scale, SCALE_LIMIT),
                                    ("offset", row.offset, OFFSET_LIMIT)):
             if not abs(value) <= limit:
@@ -791,7 +791,7 @@ def extract_ingredient(
                 )
         out_rows.append(row)
         out_targets.append(Target(avar, row.scale, row.offset, row.shift, Fit(row.r2, row.rms)))
-        if not flat_target[i] and not source_flat and row.r2 < LOW_R2:
+        if not flat_target[j] and not source_flat and row.r2 < LOW_R2:
             warnings.append(
                 f"{avar}: poor fit (r2 {row.r2:.3f} < {LOW_R2:g}); it is not a scaled, delayed "
                 f"copy of {source}"

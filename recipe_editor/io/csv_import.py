@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.io.errors import LoadError, Problem
 
 #: A CSV larger than this is refused before it is parsed.
@@ -100,7 +100,8 @@ def load_csv_shot(
         character = str(entry.get("asset", "")) if entry else ""
 
     names, frames, columns = _parse(text, file)
-    avars = {name: BakedAvar(frames, col) for name, col in zip(names, columns, strict=True)}
+    avars: dict[str, Avar] = {name: BakedAvar(frames, col)
+                              for name, col in zip(names, columns, strict=True)}
     metadata: dict[str, Any] = {"imported_from": Path(file).name}
     if entry:
         metadata["manifest"] = {k: entry[k] for k in ("asset", "clip", "axis", "joints")

@@ -403,6 +403,8 @@ def range_text(schema: dict[str, Any]) -> str:
         return f"in {left}{_num(lo)}, {_num(hi)}{right}"
     if lo is not None:
         return f"{'>' if left == '(' else '>='} {_num(lo)}"
+    if hi is None:
+        return "any number"
     return f"{'<' if right == ')' else '<='} {_num(hi)}"
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import itertools
 import os
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 
@@ -168,7 +168,7 @@ def _schema_view(obj: dict[str, Any], file: str) -> tuple[dict[str, Any], list[P
     return {**obj, "avars": view}, problems
 
 
-def _is_num(v: Any) -> bool:
+def _is_num(v: Any) -> TypeGuard[float]:
     return type(v) is float or type(v) is int
 
 
@@ -196,8 +196,9 @@ def _rule_problems(obj: dict[str, Any], file: str) -> list[Problem]:
                 first[name] = i
         spline = a.get("spline")
         if isinstance(spline, dict) and isinstance(spline.get("knots"), list):
-            times = [(k, kn.get("time")) for k, kn in enumerate(spline["knots"])
-                     if isinstance(kn, dict) and _is_num(kn.get("time"))]
+            times: list[tuple[int, float]] = [
+                (k, kn["time"]) for k, kn in enumerate(spline["knots"])
+                if isinstance(kn, dict) and _is_num(kn.get("time"))]
             for (_, t0), (k, t1) in itertools.pairwise(times):
                 if not t1 > t0:
                     out.append(Problem(file, f"$.avars[{i}].spline.knots[{k}].time",

@@ -345,9 +345,9 @@ def evaluate_fast(tables: Sequence[FastTables], times: np.ndarray,
         COEFF_EPSILON, out, replay_at, replay_seg, replay_t, replay_offset, fallback_at)
     flat = out.reshape(-1)
     if n_replay:
-        rows = np.take(pk.bez, replay_seg[:n_replay], axis=1)
-        flat[replay_at[:n_replay]] = ts_bezier(*rows, replay_t[:n_replay]) + (
-            replay_offset[:n_replay])
+        x0, x1, x2, x3, va, vb, vc, vd = np.take(pk.bez, replay_seg[:n_replay], axis=1)
+        flat[replay_at[:n_replay]] = ts_bezier(x0, x1, x2, x3, va, vb, vc, vd,
+                                               replay_t[:n_replay]) + replay_offset[:n_replay]
     if n_fallback:
         at = fallback_at[:n_fallback]
         rows, ks = np.divmod(at, t.size)

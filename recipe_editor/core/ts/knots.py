@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from enum import Enum
+from typing import Any
 
 import numpy as np
 
@@ -74,8 +75,8 @@ class Knot:
         """The value the spline approaches from the left at this knot."""
         return self.value if self.pre_value is None else self.pre_value
 
-    def with_(self, **changes: object) -> Knot:
-        """A copy with the given fields replaced."""
+    def with_(self, **changes: Any) -> Knot:
+        """A copy with the given fields replaced (``dataclasses.replace`` checks the names)."""
         return replace(self, **changes)
 
 

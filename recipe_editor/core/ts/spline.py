@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import FrozenInstanceError
 from itertools import pairwise
+from typing import Any
 
 import numpy as np
 
@@ -61,6 +62,13 @@ class Spline:
 
     pre_extrap: Extrapolation
     post_extrap: Extrapolation
+    # Set once in _init; _knots and _columns: at least one is not None.
+    _knots: tuple[Knot, ...] | None
+    _columns: KnotColumns | None
+    _hash: int | None
+    _tables: SplineTables | None
+    _fast: FastTables | None
+    _uses: int
 
     def __init__(
         self,
@@ -118,16 +126,21 @@ class Spline:
         """The knots, in time order."""
         knots = self._knots
         if knots is None:
-            knots = self._columns.to_knots()  # type: ignore[union-attr]
+            knots = self._columns_made().to_knots()
             object.__setattr__(self, "_knots", knots)
         return knots
+
+    def _columns_made(self) -> KnotColumns:
+        columns = self._columns
+        assert columns is not None, "a spline holds knots, columns or both"
+        return columns
 
     @property
     def columns(self) -> KnotColumns:
         """The knots as read-only numpy columns."""
         columns = self._columns
         if columns is None:
-            columns = KnotColumns.from_knots(self._knots)  # type: ignore[arg-type]
+            columns = KnotColumns.from_knots(self.knots)
             object.__setattr__(self, "_columns", columns)
         return columns
 
@@ -136,7 +149,7 @@ class Spline:
         """How many knots (without making ``Knot`` objects)."""
         # Not __len__: a spline is a value, and an empty one must stay truthy as it always was.
         knots = self._knots
-        return len(knots) if knots is not None else len(self._columns)  # type: ignore[arg-type]
+        return len(knots) if knots is not None else len(self._columns_made())
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Spline):
@@ -174,7 +187,7 @@ class Spline:
         """Same extrapolation, new knots."""
         return Spline(tuple(knots), self.pre_extrap, self.post_extrap)
 
-    def with_(self, **changes: object) -> Spline:
+    def with_(self, **changes: Any) -> Spline:
         """A copy with the given fields replaced (no evaluation tables carried over)."""
         unknown = set(changes) - {"knots", "pre_extrap", "post_extrap"}
         if unknown:
@@ -184,9 +197,9 @@ class Spline:
         knots = changes.get("knots", _MISSING)
         if knots is _MISSING:
             if self._knots is None:
-                return Spline.from_columns(self._columns, pre, post)  # type: ignore[arg-type]
+                return Spline.from_columns(self._columns_made(), pre, post)
             knots = self._knots
-        return Spline(knots, pre, post)  # type: ignore[arg-type]
+        return Spline(knots, pre, post)
 
     @property
     def tables(self) -> SplineTables:
@@ -280,12 +293,12 @@ def fast_evaluate_many(splines: Sequence[Spline], times: np.ndarray | Sequence[f
         return np.empty((n, t.size))
     build_fast_tables(splines)
     knotted = [i for i, s in enumerate(splines) if s._fast is not None]
-    fast = [splines[i]._fast for i in knotted]
+    fast = [f for f in (splines[i]._fast for i in knotted) if f is not None]
     if len(knotted) == n:
-        return evaluate_fast(fast, t, packs)  # type: ignore[arg-type]
+        return evaluate_fast(fast, t, packs)
     out = np.full((n, t.size), np.nan)
     if knotted:
-        out[knotted] = evaluate_fast(fast, t, packs)  # type: ignore[arg-type]
+        out[knotted] = evaluate_fast(fast, t, packs)
     return out
 
 
