@@ -37,6 +37,7 @@ from recipe_editor.io.usd import (
 
 REST_TRANSLATE = "xformOp:translate:rest"
 REST_ORIENT = "xformOp:orient:rest"
+REST_SCALE = "xformOp:scale:rest"
 #: Channel -> the op attribute carrying it.
 CHANNEL_OPS = {
     "tx": "xformOp:translateX", "ty": "xformOp:translateY", "tz": "xformOp:translateZ",

@@ -95,7 +95,13 @@ def joint_layout_rig(path: str | os.PathLike[str]) -> Rig | None:
     from pxr import Usd, UsdGeom
 
     from recipe_editor.io.usd import prim_name_to_joint
-    from recipe_editor.io.usd_layout import OP_CHANNELS, REST_ORIENT, REST_TRANSLATE, is_joint_prim
+    from recipe_editor.io.usd_layout import (
+        OP_CHANNELS,
+        REST_ORIENT,
+        REST_SCALE,
+        REST_TRANSLATE,
+        is_joint_prim,
+    )
 
     file = str(path)
     stage = _stage(path)
@@ -117,6 +123,8 @@ def joint_layout_rig(path: str | os.PathLike[str]) -> Rig | None:
         q = orient.Get() if orient is not None else None
         quat = np.array([*q.GetImaginary(), q.GetReal()], dtype=float) if q is not None \
             else np.array([0.0, 0.0, 0.0, 1.0])
+        scale_op = ops.get(REST_SCALE)
+        scale = np.array(scale_op.Get(), dtype=float) if scale_op is not None else np.ones(3)
         if not (np.all(np.isfinite(offset)) and np.all(np.isfinite(quat))) or np.any(
                 np.abs(offset) > 1e12) or abs(np.linalg.norm(quat) - 1) > 1e-3:
             raise LoadError(Problem(file, str(prim.GetPath()), "the rest offset or rotation is "
@@ -126,7 +134,8 @@ def joint_layout_rig(path: str | os.PathLike[str]) -> Rig | None:
         rest = quaternions_to_euler((quat / np.linalg.norm(quat))[None])[0]
         parent_name = names.get(parent.GetPath()) if parent != root else None
         try:
-            joints.append(Joint(name, parent_name, offset, rest, channels=channels))
+            joints.append(Joint(name, parent_name, offset, rest, channels=channels,
+                                rest_scale=scale))
         except ValueError as exc:
             raise LoadError(Problem(file, str(prim.GetPath()), str(exc))) from None
         names[prim.GetPath()] = name

@@ -230,3 +230,19 @@ def Xform "Fox"
     assert list(shot.avars) == ["Tail1.ry", "Ear2.L.tx"]
     assert shot.avars["Tail1.ry"] == BakedAvar(np.array([0.0, 2.0]), np.array([1.5, 3.0]))
     assert (shot.start, shot.end, shot.fps) == (0.0, 2.0, 30.0)
+
+
+def test_the_rig_reads_back_from_the_joint_layout(tmp_path: Path) -> None:
+    from recipe_editor.io.usdskel import joint_layout_rig
+
+    shot = museum_shot_on_rig().without_avar("mocap/Ear2.L.rx")
+    rig = museum_rig()
+    p = tmp_path / "m.usda"
+    write_usd(shot, p, rig=rig)
+    back = joint_layout_rig(p)
+    assert back is not None and back.joint_names == rig.joint_names
+    assert [tuple(j.rest_scale) for j in back.joints] == [tuple(j.rest_scale)
+                                                          for j in rig.joints]
+    times = np.linspace(-12.0, 30.0, 43)
+    np.testing.assert_allclose(_fk(shot, back, times), _fk(shot, rig, times), rtol=0,
+                               atol=FK_TOL)
