@@ -679,7 +679,10 @@ class _Reader:
                 inverse_bind.append(np.eye(4))
             else:
                 continue
-            for p, prim in enumerate(_get(self.doc.meshes[mesh], "primitives") or []):
+            primitives = _get(self.doc.meshes[mesh], "primitives") or []
+            if not isinstance(primitives, list):
+                raise self.fail(f"$.meshes[{mesh}].primitives", "must be a list")
+            for p, prim in enumerate(primitives):
                 part = self._primitive(mesh, p, prim, base, joints_count, rigid is not None)
                 if part is not None:
                     parts.append(part)

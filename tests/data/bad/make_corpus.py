@@ -547,6 +547,10 @@ def character_cases() -> dict[str, tuple[str | bytes, str | list[str], str]]:
         "gltf_not_json.gltf": ("{ this is not json\n", "not valid JSON", ""),
         "gltf_truncated.glb": (b"glTF" + (2).to_bytes(4, "little") + (400).to_bytes(4, "little")
                                + b"\0" * 20, "the header says 400 bytes, the file has 32", ""),
+        "gltf_primitives_not_a_list.gltf": (
+            gltf(lambda d: (d.update(meshes=[{"primitives": {"attributes": {}}}]),
+                            d["nodes"][1].update(mesh=0, skin=0))),
+            "must be a list", "$.meshes[0].primitives"),
         "gltf_cycle.gltf": (gltf(set_(["nodes", 1, "children"], [0])),
                             "has a cycle",
                             "$.nodes[0]"),
