@@ -25,7 +25,6 @@ import re
 import sys
 from collections.abc import Callable, Iterator
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,6 +33,7 @@ from recipe_editor.core.limits import MAX_DEPTH as MAX_DEPTH
 from recipe_editor.core.limits import MAX_RECIPE_BYTES as MAX_RECIPE_BYTES
 from recipe_editor.core.limits import MAX_SHOT_BYTES as MAX_SHOT_BYTES
 from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.files import read_regular, stat_regular
 
 _STRING = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
 
@@ -118,25 +118,13 @@ def _megabytes(n: int) -> str:
 def read_json(path: str | os.PathLike[str], *, max_bytes: int) -> Any:
     """Parse ``path`` strictly, or raise :class:`LoadError` listing every problem found."""
     file = str(path)
-    p = Path(path)
-    try:
-        st = p.stat()
-    except FileNotFoundError:
-        raise LoadError(Problem(file, "", "no such file")) from None
-    except OSError as exc:
-        raise LoadError(Problem(file, "", f"cannot read: {exc.strerror or exc}")) from None
-    if p.is_dir():
-        raise LoadError(Problem(file, "", "is a directory, not a file"))
+    st = stat_regular(path, file)
     if st.st_size > max_bytes:
         raise LoadError(Problem(
             file, "", f"file is {_megabytes(st.st_size)}, over the {_megabytes(max_bytes)} limit "
             "for this kind of file"))
-    try:
-        # Read at most one byte past the limit: the file may have grown since stat().
-        with p.open("rb") as fh:
-            data = fh.read(max_bytes + 1)
-    except OSError as exc:
-        raise LoadError(Problem(file, "", f"cannot read: {exc.strerror or exc}")) from None
+    # Read at most one byte past the limit: the file may have grown since stat().
+    data = read_regular(path, max_bytes + 1, file)
     if len(data) > max_bytes:
         raise LoadError(Problem(file, "", f"file is over the {_megabytes(max_bytes)} limit"))
     if not data.strip():
@@ -164,9 +152,45 @@ def read_json(path: str | os.PathLike[str], *, max_bytes: int) -> Any:
     except RecursionError:  # pragma: no cover - the depth scan above rules this out
         raise LoadError(Problem(file, "", "nested too deeply")) from None
     problems = list(_strictness_problems(obj, file))
+    if _SURROGATE_ESCAPE.search(text):
+        problems.extend(surrogate_problems(obj, file))
     if problems:
         raise LoadError(problems)
     return obj
+
+
+#: A ``\\uD800``-``\\uDFFF`` escape: the only way JSON text can hold a lone surrogate (a
+#: pair of them is one character and fine); only a file that has one is walked for them.
+_SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F]")
+_LONE_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def surrogate_problems(obj: Any, file: str, prefix: tuple[str | int, ...] = ()
+                       ) -> list[Problem]:
+    """A problem for every string (key or value) in ``obj`` holding a lone surrogate, a
+    code point no UTF-8 file can hold: the value could never be saved again."""
+    problems: list[Problem] = []
+    stack: list[tuple[Any, tuple[str | int, ...]]] = [(obj, prefix)]
+    while stack:
+        value, where = stack.pop()
+        if isinstance(value, dict):
+            for k, v in value.items():
+                if isinstance(k, str) and _LONE_SURROGATE.search(k):
+                    problems.append(Problem(file, json_path(where), _surrogate_message(k)))
+                stack.append((v, (*where, k)))
+        elif isinstance(value, list):
+            stack.extend((v, (*where, i)) for i, v in enumerate(value))
+        elif isinstance(value, str) and _LONE_SURROGATE.search(value):
+            problems.append(Problem(file, json_path(where), _surrogate_message(value)))
+    return sorted(problems, key=lambda p: document_order(obj, json_path(
+        parse_json_path(p.path)[len(prefix):])))
+
+
+def _surrogate_message(text: str) -> str:
+    m = _LONE_SURROGATE.search(text)
+    assert m is not None
+    return (f"holds a lone surrogate \\u{ord(m.group()):04x} (half of a UTF-16 pair): not "
+            "a character, so the text could never be written as UTF-8")
 
 
 def _strictness_problems(obj: Any, file: str) -> Iterator[Problem]:
