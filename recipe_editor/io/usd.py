@@ -14,6 +14,7 @@ Joint names USD prim names cannot hold (``Ear2.L``) are escaped reversibly by
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -27,6 +28,7 @@ from recipe_editor.core.shot import BakedAvar, Shot
 from recipe_editor.core.ts import Interp, Spline
 from recipe_editor.io.atomic import atomic_write_via
 from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.usd_stack import LayerStack, LayerUse, first_line, tf_error_messages
 
 #: Key of our dictionary in the layer's customLayerData.
 CUSTOM_KEY = "recipe_editor"
@@ -205,16 +207,34 @@ def set_layer_data(layer: Any, shot: Shot, layout: str) -> None:
 
 
 def _export(layer: Any, tmp: str) -> None:
+    """``layer.Export(tmp)``; a failure is one ``OSError`` summarising OpenUSD's diagnostics.
+
+    A full disk makes OpenUSD post an error per buffer it could not flush (thousands for a
+    big shot), all in one exception: they are counted and the first is quoted, never dumped.
+    """
     from pxr import Tf
 
     # Exporting splines warns about deprecated inner loops (which we never author) and
     # about the crate version splines need; neither is the user's concern.
+    errors: list[str] = []
     with Tf.DiagnosticTrap() as trap:
-        ok = layer.Export(tmp)
-        trap.ClearWarnings()
-        trap.ClearStatuses()
-    if not ok:
-        raise OSError(f"OpenUSD could not write {tmp}")
+        try:
+            ok = layer.Export(tmp)
+        except Tf.ErrorException as exc:
+            ok, errors = False, tf_error_messages(exc)
+        finally:
+            trap.Clear()
+    if ok:
+        return
+    if not errors:
+        raise OSError(errno.EIO, "OpenUSD could not write the file")
+    # The cause (ENOSPC, EACCES...) is in the first error; the rest are its consequences.
+    first = errors[0].removeprefix("Error occurred writing file: ")
+    code = next((c for c, text in ((errno.ENOSPC, "No space left"), (errno.EFBIG, "too large"),
+                                   (errno.EDQUOT, "quota"), (errno.EACCES, "ermission denied"))
+                 if text in first), errno.EIO)
+    more = f" (OpenUSD reported {len(errors)} errors)" if len(errors) > 1 else ""
+    raise OSError(code, f"{first}{more}")
 
 
 def _hidden_tangents(spline: Spline) -> list[list[Any]]:
@@ -259,6 +279,15 @@ def _restore_tangents(spline: Spline, hidden: Any) -> Spline:
 
 def read_usd(path: str | os.PathLike[str]) -> Shot:
     """Read a shot from an OpenUSD file, or raise :class:`LoadError` with every problem."""
+    return read_usd_layers(path)[0]
+
+
+def read_usd_layers(path: str | os.PathLike[str]) -> tuple[Shot, list[LayerUse]]:
+    """The shot in an OpenUSD file and every layer its stage read (the file itself first).
+
+    Every layer is checked before OpenUSD reads it (:mod:`recipe_editor.io.usd_stack`);
+    raises :class:`LoadError` with every problem.
+    """
     from pxr import Tf, Ts
 
     # Ts warns on reading splines about deprecated features (inner loops); errors
@@ -275,62 +304,17 @@ def read_usd(path: str | os.PathLike[str]) -> Shot:
                 trap.ClearWarnings()
                 trap.ClearStatuses()
     except Tf.ErrorException as exc:
-        raise LoadError(Problem(str(path), "", f"damaged OpenUSD data: {_first_line(exc)}")
+        raise LoadError(Problem(str(path), "", f"damaged OpenUSD data: {first_line(exc)}")
                         ) from None
     except UnicodeDecodeError:
         raise LoadError(Problem(str(path), "", "damaged OpenUSD data: a name or string in it "
                                 "is not UTF-8 text")) from None
 
 
-#: Set in the probe's own environment so that the probe reads the file directly.
-_PROBE_ENV = "_RECIPE_EDITOR_USD_PROBE"
-_CRATE_MAGIC = b"PXR-USDC"
-#: Crate files (path, mtime, size) whose probe came back without a crash, in this process.
-_PROBED: set[tuple[str, int, int]] = set()
-
-
-def _refuse_crashing_crate(p: Path) -> None:
-    """Read a binary (crate) file in a child process first: OpenUSD can crash, not raise, on a
-    damaged one, and a crash in the editor would take the animator's unsaved work with it.
-
-    Text layers are parsed by OpenUSD's own checked parser and are read directly.
-    """
-    if os.environ.get(_PROBE_ENV):
-        return
-    stat = p.stat()
-    key = (str(p.resolve()), stat.st_mtime_ns, stat.st_size)
-    if key in _PROBED:
-        # The same bytes read cleanly a moment ago (a character check, then the shot read).
-        return
-    with p.open("rb") as fh:
-        if fh.read(len(_CRATE_MAGIC)) != _CRATE_MAGIC:
-            return
-    import subprocess
-    import sys
-
-    code = ("import sys\n"
-            "from recipe_editor.io.errors import LoadError\n"
-            "from recipe_editor.io.usd import read_usd\n"
-            "try:\n    read_usd(sys.argv[1])\n"
-            "except LoadError:\n    pass\n")
-    env = dict(os.environ, **{_PROBE_ENV: "1"})
-    try:
-        result = subprocess.run([sys.executable, "-c", code, str(p)], env=env,
-                                capture_output=True, timeout=300)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        raise LoadError(Problem(str(p), "", f"could not check the OpenUSD file: {exc}")
-                        ) from None
-    if result.returncode < 0 or result.returncode > 1:
-        raise LoadError(Problem(str(p), "", "damaged OpenUSD data: OpenUSD crashed reading "
-                                "this file (exit status "
-                                f"{result.returncode}); it was not opened"))
-    _PROBED.add(key)
-
-
-def _read_usd(path: str | os.PathLike[str]) -> Shot:
+def _read_usd(path: str | os.PathLike[str]) -> tuple[Shot, list[LayerUse]]:
     file = str(path)
     p = Path(path)
-    stage = open_checked_stage(path)
+    stage, uses = open_checked_stage_layers(path)
     root = stage.GetDefaultPrim()
     if not root or not root.IsValid():
         raise LoadError(Problem(file, "", "the stage has no default prim (the shot's avars "
@@ -368,62 +352,26 @@ def _read_usd(path: str | os.PathLike[str]) -> Shot:
                                 f"endTimeCode {end!r}"))
     if problems:
         raise LoadError(problems)
-    return Shot(fps=fps, start=start, end=end,
+    shot = Shot(fps=fps, start=start, end=end,
                 character=info.get("character", prim_name_to_joint(root.GetName())),
                 avars=avars, loop=bool(info.get("loop", False)),
                 metadata=info.get("metadata", {}), name=info.get("name", p.stem))
+    return shot, uses
 
 
 def open_checked_stage(path: str | os.PathLike[str]) -> Any:
-    """The stage in ``path``: refused (``LoadError``) when missing, a folder, over the shot size
-    limit (before OpenUSD reads a byte) or a crate file that crashes OpenUSD."""
-    file = str(path)
-    p = Path(path)
-    if not p.exists():
-        raise LoadError(Problem(file, "", "no such file"))
-    if p.is_dir():
-        raise LoadError(Problem(file, "", "is a directory, not a file"))
-    from recipe_editor.io.jsonload import MAX_SHOT_BYTES
-
-    size = p.stat().st_size
-    if size > MAX_SHOT_BYTES:
-        # The same limit as a JSON shot, checked before OpenUSD reads a byte.
-        mb = 1024 * 1024
-        raise LoadError(Problem(file, "", f"file is {size / mb:.3g} MB, over the "
-                                f"{MAX_SHOT_BYTES / mb:.3g} MB limit for a shot"))
-    _refuse_crashing_crate(p)
-    return _open(file)
+    """The stage in ``path``, composed only from layers each checked first (missing, not a
+    regular file, over the shot size limit counting every layer, an arc that does not
+    resolve, a crate that crashes OpenUSD: :mod:`recipe_editor.io.usd_stack`), or
+    :class:`LoadError` with every problem."""
+    return open_checked_stage_layers(path)[0]
 
 
-def _open(file: str) -> Any:
-    from pxr import Sdf, Tf, Usd
-
-    try:
-        # An anonymous copy: the layer registry never hands back a stale cached layer
-        # when the same path was rewritten since it was last opened.
-        layer = Sdf.Layer.OpenAsAnonymous(file)
-    except Tf.ErrorException as exc:
-        raise LoadError(Problem(file, "", f"not a readable OpenUSD file: {_first_line(exc)}")
-                        ) from None
-    if layer is None:
-        raise LoadError(Problem(file, "", "not a readable OpenUSD file"))
-    try:
-        return Usd.Stage.Open(layer)
-    except Tf.ErrorException as exc:
-        raise LoadError(Problem(file, "", f"cannot compose the OpenUSD stage: "
-                                f"{_first_line(exc)}")) from None
-
-
-def _first_line(exc: Exception) -> str:
-    """The commentary of the first Tf error in ``exc``, on one short line."""
-    try:
-        text = " ".join(str(exc).split())
-    except UnicodeDecodeError:
-        # Tf quotes the offending bytes of the file in its message, and they need not be UTF-8.
-        return "it holds bytes that are not UTF-8 text"
-    m = re.search(r" : '(.*?)'(?: Error in |$)", text)
-    text = m.group(1) if m else text
-    return text if len(text) <= 200 else text[:197] + "..."
+def open_checked_stage_layers(path: str | os.PathLike[str]) -> tuple[Any, list[LayerUse]]:
+    """:func:`open_checked_stage` and every layer the stage read (``path`` itself first)."""
+    layers = LayerStack(str(path))
+    uses = layers.check()
+    return layers.compose(), uses
 
 
 def _custom_info(stage: Any, file: str, problems: list[Problem]) -> dict[str, Any]:
@@ -446,15 +394,25 @@ def _custom_info(stage: Any, file: str, problems: list[Problem]) -> dict[str, An
         info["avars"] = [str(n) for n in data["avars"]]
     if "metadata_json" in data:
         try:
-            meta = json.loads(str(data["metadata_json"]))
-        except json.JSONDecodeError as exc:
+            meta = json.loads(str(data["metadata_json"]), parse_constant=_refuse_constant)
+        except (json.JSONDecodeError, ValueError) as exc:
             problems.append(Problem(file, "", f"customLayerData metadata_json is not JSON: {exc}"))
         else:
-            if isinstance(meta, dict):
+            from recipe_editor.io.jsonload import surrogate_problems
+
+            bad = surrogate_problems(meta, file)
+            if bad:
+                problems.extend(Problem(file, "", f"customLayerData metadata_json "
+                                        f"{p.path}: {p.message}") for p in bad)
+            elif isinstance(meta, dict):
                 info["metadata"] = meta
             else:
                 problems.append(Problem(file, "", "customLayerData metadata_json is not an object"))
     return info
+
+
+def _refuse_constant(token: str) -> Any:
+    raise ValueError(f"{token} is not allowed (every number must be finite)")
 
 
 def collect_avars_under(root: Any, file: str, problems: list[Problem]

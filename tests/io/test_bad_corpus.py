@@ -9,6 +9,7 @@ from __future__ import annotations
 import ast
 import importlib.util
 import json
+import os
 import re
 import subprocess
 import sys
@@ -118,6 +119,8 @@ def no_parsing(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(Path, "read_bytes", refuse)
     import pxr.Sdf
     monkeypatch.setattr(pxr.Sdf.Layer, "OpenAsAnonymous", refuse)
+    monkeypatch.setattr(pxr.Sdf.Layer, "FindOrOpen", refuse)
+    monkeypatch.setattr(os, "open", refuse)
 
 
 @pytest.mark.parametrize(("kind", "suffix"), [("recipe", ".json"), ("shot", ".json"),
@@ -249,3 +252,155 @@ def test_a_damaged_usdc_that_crashes_openusd_is_refused() -> None:
                           text=True, timeout=120, check=False)
     assert proc.returncode == 0, f"the reader died with status {proc.returncode}"
     assert proc.stdout.startswith("refused:")
+
+
+# ---------------------------------------------------------------- special files and layer stacks
+# Made at test time: git holds no FIFOs, and the big layers are sparse files.
+
+SHOT_USDA = (BAD.parent / "bad" / "usd_sublayer_missing.usda").read_text("utf-8").replace(
+    "    subLayers = [@./no_such_layer.usda@]\n", "")
+
+
+def _layered(folder: Path, name: str, arcs: dict[str, list[str]]) -> Path:
+    """A shot ``name`` whose root layer has ``arcs`` (``subLayers``/``references``/
+    ``payload`` -> asset paths), written in ``folder``."""
+    text = SHOT_USDA
+    if arcs.get("subLayers"):
+        listed = ", ".join(f"@{a}@" for a in arcs["subLayers"])
+        text = text.replace("    timeCodesPerSecond = 24\n",
+                            f"    timeCodesPerSecond = 24\n    subLayers = [{listed}]\n")
+    for kind in ("references", "payload"):
+        if arcs.get(kind):
+            listed = ", ".join(f"@{a}@" for a in arcs[kind])
+            text = text.replace('def "fish"\n', f'def "fish" ({kind} = [{listed}])\n')
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("kind", ["recipe", "shot", "rig", "usd"])
+def test_a_fifo_is_refused_before_a_byte_is_read(tmp_path: Path, kind: str) -> None:
+    fifo = tmp_path / ("fifo.usda" if kind == "usd" else "fifo.json")
+    os.mkfifo(fifo)
+    with pytest.raises(LoadError) as info:
+        LOADERS[kind](fifo)  # would block forever in open() if it were opened for reading
+    (problem,) = info.value.problems
+    assert problem.file == str(fifo)
+    assert "is a FIFO (named pipe), not a regular file" in problem.message
+
+
+@pytest.mark.parametrize("kind", ["recipe", "shot", "usd"])
+def test_a_device_is_refused(tmp_path: Path, kind: str) -> None:
+    link = tmp_path / ("zero.usdc" if kind == "usd" else "zero.json")
+    link.symlink_to("/dev/zero")
+    with pytest.raises(LoadError) as info:
+        LOADERS[kind](link)
+    (problem,) = info.value.problems
+    assert "is a character device, not a regular file" in problem.message
+
+
+@pytest.mark.parametrize("arc", ["subLayers", "references", "payload"])
+def test_a_fifo_in_any_arc_is_refused_naming_the_arc(tmp_path: Path, arc: str) -> None:
+    os.mkfifo(tmp_path / "anim.usda")
+    shot = _layered(tmp_path, "shot.usda", {arc: ["./anim.usda"]})
+    with pytest.raises(LoadError) as info:
+        read_usd(shot)
+    (problem,) = info.value.problems
+    named = {"subLayers": "subLayer", "references": "reference", "payload": "payload"}[arc]
+    assert problem.file == str(shot)
+    assert problem.message.startswith(f"{named} @./anim.usda@: is a FIFO"), problem
+
+
+def test_a_fifo_deep_in_the_stack_is_refused_naming_the_layer_that_holds_it(
+        tmp_path: Path) -> None:
+    os.mkfifo(tmp_path / "pipe.usda")
+    middle = tmp_path / "middle.usda"
+    middle.write_text("#usda 1.0\n(\n    subLayers = [@./pipe.usda@]\n)\n", encoding="utf-8")
+    shot = _layered(tmp_path, "shot.usda", {"subLayers": ["./middle.usda"]})
+    with pytest.raises(LoadError) as info:
+        read_usd(shot)
+    (problem,) = info.value.problems
+    assert problem.message.startswith(f"subLayer @./pipe.usda@ in {middle}: is a FIFO"), problem
+
+
+def test_the_size_limit_counts_every_layer_and_nothing_big_is_parsed(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import pxr.Sdf
+
+    opened: list[str] = []
+    real_open = pxr.Sdf.Layer.FindOrOpen
+
+    def recording_open(path: str, *args: object) -> object:
+        opened.append(str(path))
+        return real_open(path, *args)
+
+    monkeypatch.setattr(pxr.Sdf.Layer, "FindOrOpen", recording_open)
+    names = [f"big{i}.usda" for i in range(6)]
+    for name in names:
+        with (tmp_path / name).open("wb") as fh:
+            fh.truncate(60 * 1024 * 1024)
+    shot = _layered(tmp_path, "shot.usda", {"subLayers": [f"./{n}" for n in names]})
+    assert shot.stat().st_size < 3000
+    with pytest.raises(LoadError) as info:
+        read_usd(shot)
+    assert len(info.value.problems) == 6
+    for name, problem in zip(names, info.value.problems, strict=True):
+        assert problem.message.startswith(f"subLayer @./{name}@: is 60 MB"), problem
+        assert "over the 50 MB limit for a shot (which counts every layer)" in problem.message
+    assert opened == [str(shot)]
+
+
+def test_layers_each_under_the_limit_are_refused_together(tmp_path: Path) -> None:
+    for i in range(3):
+        with (tmp_path / f"part{i}.usda").open("wb") as fh:
+            fh.write(b"#usda 1.0\n")
+            fh.truncate(20 * 1024 * 1024)
+    shot = _layered(tmp_path, "shot.usda", {"subLayers": [f"./part{i}.usda" for i in range(3)]})
+    with pytest.raises(LoadError) as info:
+        read_usd(shot)
+    assert any(p.message.startswith("subLayer @./part2.usda@: is 20 MB: the shot and its layers "
+                                    "would come to 60") for p in info.value.problems)
+
+
+def test_a_stack_of_more_layers_than_the_limit_is_refused(tmp_path: Path) -> None:
+    from recipe_editor.io.usd_stack import MAX_LAYERS
+
+    for i in range(MAX_LAYERS + 1):
+        (tmp_path / f"l{i}.usda").write_text(
+            f"#usda 1.0\n(\n    subLayers = [@./l{i + 1}.usda@]\n)\n" if i < MAX_LAYERS
+            else "#usda 1.0\n", encoding="utf-8")
+    shot = _layered(tmp_path, "shot.usda", {"subLayers": ["./l0.usda"]})
+    with pytest.raises(LoadError, match=f"at most {MAX_LAYERS} layers"):
+        read_usd(shot)
+
+
+def test_a_good_layer_stack_loads_and_lists_its_layers(tmp_path: Path) -> None:
+    from recipe_editor.io.usd import read_usd_layers
+
+    anim = tmp_path / "anim"
+    anim.mkdir()
+    (anim / "root.usda").write_text(SHOT_USDA, encoding="utf-8")
+    link = tmp_path / "alias.usda"
+    link.symlink_to(anim / "root.usda")
+    head = SHOT_USDA.split('def "fish"')[0]
+    shot = tmp_path / "shot.usda"
+    # The same file twice (once through a symlink) and once more as a reference: one layer.
+    shot.write_text(head.replace("    timeCodesPerSecond = 24\n", "    timeCodesPerSecond = 24\n"
+                                 "    subLayers = [@./anim/root.usda@, @./alias.usda@]\n")
+                    + 'over "fish" (references = @./anim/root.usda@</fish>)\n{\n}\n',
+                    encoding="utf-8")
+    loaded, layers = read_usd_layers(shot)
+    assert list(loaded.avars) == ["root.rz"]
+    assert [(u.arc, u.asset) for u in layers] == [("root", ""), ("subLayer", "./anim/root.usda")]
+    assert layers[1].path == str(anim / "root.usda")
+
+
+def test_a_rewritten_sublayer_is_read_again(tmp_path: Path) -> None:
+    (tmp_path / "anim.usda").write_text(SHOT_USDA, encoding="utf-8")
+    shot = _layered(tmp_path, "shot.usda", {"subLayers": ["./anim.usda"]})
+    shot.write_text(shot.read_text("utf-8").split('def "fish"')[0], encoding="utf-8")
+    first = read_usd(shot)
+    (tmp_path / "anim.usda").write_text(SHOT_USDA.replace("13: 12;", "13: 40;"), "utf-8")
+    second = read_usd(shot)
+    assert first.avars["root.rz"].knots[1].value == 12.0  # type: ignore[union-attr]
+    assert second.avars["root.rz"].knots[1].value == 40.0  # type: ignore[union-attr]

@@ -228,6 +228,9 @@ def cases() -> dict[str, tuple[str | bytes, str | list[str], str]]:
         "recipe_avar_name_with_space.json": (
             _text(_edit(r, lambda d: d["ingredients"][0].update(source="root joint.rz"))),
             "joint.attr", "$.ingredients[0].source"),
+        "recipe_lone_surrogate_avar.json": (
+            _raw(_edit(r, lambda d: _tgt(d).update(avar="@S")), "@S", '"spine1\\udc80.rz"'),
+            "lone surrogate \\udc80", f"{T0}.avar"),
         # ---- recipes: rules between ingredients
         "recipe_target_is_own_source.json": (
             _text(_edit(r, lambda d: _tgt(d).update(avar="root.rz"))),
@@ -331,6 +334,9 @@ def cases() -> dict[str, tuple[str | bytes, str | list[str], str]]:
                                     "must be a boolean", "$.loop"),
         "shot_avars_missing.json": (_text(_edit(s, lambda d: d.pop("avars"))),
                                     "missing (required)", "$.avars"),
+        "shot_lone_surrogate_name.json": (
+            _raw(_edit(s, lambda d: d.update(name="@S")), "@S", '"fish\\ud800"'),
+            "lone surrogate \\ud800", "$.name"),
         # ---- rigs
         "rig_not_json.json": ("joints: root, spine1\n", "not valid JSON", ""),
         "rig_version_99.json": (_text(_edit(g, lambda d: d.update(version=99))),
@@ -431,6 +437,58 @@ customLayerData = {
     }
     defaultPrim = "fish\""""), "avar 'tail.rz' is listed in customLayerData but its attribute "
                                 "is missing", ""),
+        # ---- OpenUSD layer stacks: every layer a stage would read is checked first
+        "usd_sublayer_missing.usda": (_sublayered("./no_such_layer.usda"),
+                                      ["subLayer @./no_such_layer.usda@", "no such file"], ""),
+        "usd_sublayer_url.usda": (_sublayered("http://example.com/fish.usda"),
+                                  ["subLayer @http://example.com/fish.usda@",
+                                   "not a local file"], ""),
+        "usd_sublayer_etc_passwd.usda": (_sublayered("/etc/passwd"),
+                                         ["subLayer @/etc/passwd@",
+                                          "not a readable OpenUSD layer"], ""),
+        "usd_sublayer_not_usd.usda": (_sublayered("./recipe_not_json.json"),
+                                      ["subLayer @./recipe_not_json.json@",
+                                       "not a readable OpenUSD layer"], ""),
+        "usd_sublayer_directory.usda": (_sublayered("./crashers"),
+                                        ["subLayer @./crashers@", "is a directory"], ""),
+        "usd_sublayer_cycle.usda": (_sublayered("./usd_sublayer_cycle.usda"),
+                                    ["subLayer @./usd_sublayer_cycle.usda@",
+                                     "makes a cycle of subLayers"], ""),
+        "usd_sublayer_damaged_text.usda": (_sublayered("./usd_truncated.usda"),
+                                           ["subLayer @./usd_truncated.usda@",
+                                            "not a readable OpenUSD layer"], ""),
+        "usd_sublayer_crasher.usda": (_sublayered("./crashers/usdc_one_byte_changed.usdc"),
+                                      ["subLayer @./crashers/usdc_one_byte_changed.usdc@",
+                                       "OpenUSD crashed reading this layer"], ""),
+        "usd_sublayer_with_bad_knot.usda": (_sublayered("./usd_huge_knot_value.usda",
+                                                        body=False),
+                                            "knot value 1e+20 is out of range", "/fish/root.rz"),
+        "usd_reference_missing.usda": (_arc("references", "./no_such_rig.usda", "</fish>"),
+                                       ["reference @./no_such_rig.usda@", "no such file"], ""),
+        "usd_reference_crasher.usda": (_arc("references", "./crashers/usdc_one_byte_changed.usdc",
+                                            ""),
+                                       ["reference @./crashers/usdc_one_byte_changed.usdc@",
+                                        "OpenUSD crashed reading this layer"], ""),
+        "usd_reference_cycle.usda": (_arc("references", "./usd_reference_cycle.usda", "</fish>"),
+                                     ["cannot compose the OpenUSD stage", "Cycle detected"], ""),
+        "usd_reference_unresolved_prim.usda": (
+            USDA.replace('def "fish"\n', 'def "fish" (references = </no_such_prim>)\n'),
+            ["cannot compose the OpenUSD stage", "Unresolved reference prim path"], ""),
+        "usd_payload_missing.usda": (_arc("payload", "./no_such_payload.usdc", ""),
+                                     ["payload @./no_such_payload.usdc@", "no such file"], ""),
+        "usd_payload_url.usda": (_arc("payload", "https://example.com/anim.usdc", ""),
+                                 ["payload @https://example.com/anim.usdc@", "not a local file"],
+                                 ""),
+        "usd_clip_missing.usda": (USDA.replace('    def "root"\n', """    def "root" (
+        clips = {
+            dictionary default = {
+                asset[] assetPaths = [@./no_such_clip.usda@]
+                string primPath = "/fish/root"
+                double2[] active = [(1, 0)]
+            }
+        }
+    )
+"""), ["clip @./no_such_clip.usda@", "no such file"], ""),
     }
     out.update(character_cases())
     return out
@@ -581,6 +639,20 @@ def character_cases() -> dict[str, tuple[str | bytes, str | list[str], str]]:
         "bvh_not_utf8.bvh": (BVH.encode().replace(b"spine", b"sp\xffine"), "not UTF-8", ""),
         "character_usd_no_skeleton.usda": (USDA, "no UsdSkel Skeleton and no joint layout", ""),
     }
+
+
+def _sublayered(asset: str, *, body: bool = True) -> str:
+    """A valid shot that also sublayers ``asset`` (with ``body=False``, only its metadata:
+    the avars all come from ``asset``)."""
+    return (USDA if body else USDA_HEAD).replace(
+        "    timeCodesPerSecond = 24\n",
+        f"    timeCodesPerSecond = 24\n    subLayers = [@{asset}@]\n")
+
+
+def _arc(kind: str, asset: str, prim: str) -> str:
+    """A valid shot whose default prim also has a ``kind`` arc (references, payload) to
+    ``asset`` (at prim path ``prim``, or its default prim)."""
+    return USDA.replace('def "fish"\n', f'def "fish" ({kind} = @{asset}@{prim})\n')
 
 
 def kind_of(name: str) -> str:
