@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 
 from recipe_editor.cli._common import fail_with_problems
@@ -24,6 +25,25 @@ def _add_clip(p: argparse.ArgumentParser) -> None:
                    help="the clip of a glTF, BVH or UsdSkel file (default: its first)")
 
 
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number (``nan`` and ``inf`` are usage errors)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number above zero."""
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be above 0")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser for every command in the spec."""
     p = argparse.ArgumentParser(
@@ -37,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("shot", nargs="?", metavar="SHOT",
                    help="shot JSON or USD (default: the bundled fish)")
     g.add_argument("--recipe", metavar="RECIPE", help="recipe JSON")
-    g.add_argument("--frame", type=float, metavar="F", help="current frame")
+    g.add_argument("--frame", type=finite_float, metavar="F", help="current frame")
     g.add_argument("--screenshot", metavar="PNG",
                    help="render the main window once to PNG and exit")
     _add_clip(g)
@@ -47,7 +67,11 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("shots", nargs="+", metavar="SHOT")
     a.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="output shot (.json, .usda, .usdc, .usd; .glb or .gltf for a "
-                   "shot from a glTF character); a folder when several shots are given")
+                   "shot from a glTF character); a folder (DIR/) when several shots are given")
+    a.add_argument("--format", choices=["json", "usda", "usdc", "glb"],
+                   help="format of the shots written into a folder (default: each shot's own)")
+    a.add_argument("--force", action="store_true",
+                   help="allow an output to replace one of the input shots")
     _usd_layout_option(a)
     _add_clip(a)
     a.add_argument("--replace-clip", metavar="NAME",
@@ -57,9 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("shots", nargs="+", metavar="SHOT")
     e.add_argument("--source", required=True, metavar="AVAR")
     e.add_argument("--targets", required=True, metavar="A,B,...")
-    e.add_argument("--min-shift", type=float, metavar="F")
-    e.add_argument("--max-shift", type=float, metavar="F")
-    e.add_argument("--highpass", type=float, metavar="PERIOD")
+    e.add_argument("--min-shift", type=finite_float, metavar="F")
+    e.add_argument("--max-shift", type=finite_float, metavar="F")
+    e.add_argument("--highpass", type=positive_float, metavar="PERIOD")
     e.add_argument("-o", "--output", metavar="RECIPE",
                    help="recipe JSON (stdout without it); a folder when several shots are given")
     _add_clip(e)

@@ -1,43 +1,41 @@
-"""``recipe-editor apply RECIPE SHOT... -o OUT``: author every target avar as a keyframe spline.
+"""``recipe-editor apply RECIPE SHOT... -o OUT [--format F] [--force]``: author every
+target avar as a keyframe spline.
 
-One shot: OUT is the output shot file (``.json``, ``.usda``, ``.usdc``, ``.usd``), or, for a
-shot read from a glTF character, ``.glb`` / ``.gltf``: the character's file with the applied
-shot as one more clip (``--replace-clip NAME`` overwrites that clip instead).  Several
-shots: OUT is a folder (created if missing) and each shot is written to
-``OUT/<shot stem><same extension>``, with a progress bar when stderr is a terminal.
+One shot: OUT is the output shot file, its format by extension (``.json``, ``.usda``,
+``.usdc``, ``.usd``), or, for a shot read from a glTF character, ``.glb`` / ``.gltf``: the
+character's file with the applied shot as one more clip (``--replace-clip NAME``
+overwrites that clip instead). Several shots, or ``-o DIR/``: OUT is a folder (created if
+missing) receiving ``<shot stem>.<format>`` for each shot, the format given by
+``--format`` (default: each shot's own), with a progress bar when stderr is a terminal.
+An output that is the recipe is refused, one that is an input shot needs ``--force``.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from recipe_editor.cli._common import fail_with_problems, progress
-from recipe_editor.core.recipe import RecipeError, applied_shot
-from recipe_editor.core.shot import Shot
+from recipe_editor.cli._common import Progress, fail_with_problems, usage_error
+from recipe_editor.cli._outputs import OutputError, plan, refuse_inputs
 from recipe_editor.io.errors import LoadError, Problem
-from recipe_editor.io.recipe_json import load_recipe
-from recipe_editor.io.shots import SHOT_SUFFIXES, load_shot_and_rig, save_shot
+from recipe_editor.io.shots import SHOT_SUFFIXES
 
+if TYPE_CHECKING:
+    from recipe_editor.core.shot import Shot
+
+#: What ``--format`` may name for a batch; each is also the output's extension.
+FORMATS = ("json", "usda", "usdc", "glb")
 GLTF_SUFFIXES = (".glb", ".gltf")
 
 
-def _outputs(shots: list[str], out: str) -> list[Path] | str:
-    """Where each shot goes, or a usage message."""
-    target = Path(out)
-    if len(shots) == 1 and not target.is_dir():
-        if target.suffix.lower() not in SHOT_SUFFIXES + GLTF_SUFFIXES:
-            return f"OUT {out!r} must end in one of {', '.join(SHOT_SUFFIXES + GLTF_SUFFIXES)}"
-        return [target]
-    if target.exists() and not target.is_dir():
-        return f"OUT {out!r} must be a folder when several shots are given"
-    paths = [target / Path(s).name for s in shots]
-    names = [p.name for p in paths]
-    clash = sorted({n for n in names if names.count(n) > 1})
-    if clash:
-        return f"several shots would be written to the same file in {out!r}: {', '.join(clash)}"
-    return paths
+def output_name(shot_path: str, fmt: str | None) -> str:
+    """The file name a shot gets in the output folder: its stem, and ``fmt`` or its own
+    extension (``.json`` for a shot file of another kind)."""
+    p = Path(shot_path)
+    suffix = f".{fmt}" if fmt else (p.suffix.lower() if p.suffix.lower() in SHOT_SUFFIXES
+                                    else ".json")
+    return p.stem + suffix
 
 
 def _write_gltf(shot: Shot, shot_path: str, out: Path, args: argparse.Namespace) -> None:
@@ -54,15 +52,32 @@ def _write_gltf(shot: Shot, shot_path: str, out: Path, args: argparse.Namespace)
 
 def run(args: argparse.Namespace) -> int:
     """Apply RECIPE to each SHOT and write it; 1 on bad input (one line per problem), 2 on usage."""
-    outputs = _outputs(list(args.shots), args.output)
-    if isinstance(outputs, str):
-        print(f"recipe-editor apply: error: {outputs}", file=sys.stderr)
-        return 2
+    fmt = getattr(args, "format", None)
+    shots = list(args.shots)
+    try:
+        outputs, folder = plan(shots, args.output, lambda s: output_name(s, fmt),
+                               file_suffixes=SHOT_SUFFIXES + GLTF_SUFFIXES)
+        if fmt and not folder and outputs[0].suffix.lower() != f".{fmt}":
+            raise OutputError(f"-o {args.output!r} does not end in .{fmt}, which --format "
+                              f"{fmt} asks for")
+        refuse_inputs(outputs, [(args.recipe, "the recipe")], shots,
+                      force=getattr(args, "force", False))
+    except OutputError as exc:
+        return usage_error("apply", str(exc))
+
+    from recipe_editor.core.recipe import RecipeError, applied_shot
+    from recipe_editor.io.recipe_json import load_recipe
+    from recipe_editor.io.shots import load_shot_and_rig, save_shot
+
     recipe = load_recipe(args.recipe)
-    if len(outputs) > 1:
-        Path(args.output).mkdir(parents=True, exist_ok=True)
+    if folder:
+        try:
+            Path(args.output).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return fail_with_problems([Problem(args.output, "", f"cannot make the folder: "
+                                               f"{exc.strerror or exc}")])
     problems: list[Problem] = []
-    for shot_path, out_path in progress(list(zip(args.shots, outputs, strict=True)), "apply"):
+    for shot_path, out_path in Progress(list(zip(shots, outputs, strict=True)), "apply"):
         try:
             shot, rig = load_shot_and_rig(shot_path, clip=args.clip)
             if out_path.suffix.lower() in GLTF_SUFFIXES:
@@ -76,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
             problems.append(Problem(shot_path, "", f"cannot apply {args.recipe}: {exc}"))
         except OSError as exc:
             problems.append(Problem(str(out_path), "", f"cannot write: {exc.strerror or exc}"))
-        except ValueError as exc:  # e.g. a USD layout that needs a rig the shot has not
-            problems.append(Problem(str(out_path), "", str(exc)))
+        except ValueError as exc:
+            # A value past the format's ranges, a USD joint layout for a shot without a rig,
+            # glTF output for a shot with no glTF character: refused, nothing written.
+            problems.append(Problem(str(out_path), "", str(exc).removeprefix(f"{out_path}: ")))
     return fail_with_problems(problems) if problems else 0

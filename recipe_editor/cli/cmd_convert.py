@@ -3,22 +3,27 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from recipe_editor.cli._common import fail_with_problems
+from recipe_editor.cli._common import fail_with_problems, usage_error
+from recipe_editor.cli._outputs import same_file
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.shots import READABLE_SUFFIXES, SHOT_SUFFIXES, load_shot_and_rig, save_shot
 
 
 def run(args: argparse.Namespace) -> int:
-    """Read IN, write OUT atomically; 2 for an unsupported extension, 1 for a bad IN."""
+    """Read IN, write OUT atomically; 2 for a usage error (an unsupported extension, OUT a
+    folder or IN itself), 1 for a bad IN or a failed write."""
     for role, path, suffixes in (("IN", args.input, READABLE_SUFFIXES),
                                  ("OUT", args.output, SHOT_SUFFIXES)):
         if Path(path).suffix.lower() not in suffixes:
-            print(f"recipe-editor convert: error: {role} {path!r} must end in one of "
-                  f"{', '.join(suffixes)}", file=sys.stderr)
-            return 2
+            return usage_error("convert", f"{role} {path!r} must end in one of "
+                               f"{', '.join(suffixes)}")
+    if Path(args.output).is_dir():
+        return usage_error("convert", f"OUT {args.output!r} is a folder; name the file to write")
+    if Path(args.output).exists() and same_file(args.input, args.output):
+        return usage_error("convert", f"OUT {args.output!r} is IN itself; converting a file onto "
+                           "itself would drop what the shot does not hold")
     shot, rig = load_shot_and_rig(args.input, clip=args.clip)
     try:
         save_shot(shot, args.output, usd_layout=args.usd_layout, rig=rig)

@@ -11,11 +11,13 @@ shots ``-o`` is a folder that receives ``<shot file stem>.json`` for each.
 from __future__ import annotations
 
 import argparse
+import io
 import sys
 from pathlib import Path
 from typing import Any, TextIO
 
-from recipe_editor.cli._common import fail_with_problems, progress, split_names
+from recipe_editor.cli._common import Progress, fail_with_problems, split_names, usage_error
+from recipe_editor.cli._outputs import OutputError, plan, refuse_inputs
 from recipe_editor.core.extraction import (
     Extraction,
     ExtractionError,
@@ -110,39 +112,53 @@ def print_table(extraction: Extraction, shot_path: str, out: TextIO) -> None:
         print(f"  warning: {w}", file=out)
 
 
+def _check_recipe(recipe: Recipe, where: str) -> str:
+    """The recipe's file text, or ValueError when the loader would refuse it (a cutoff past
+    the format's range): nothing that would not load is printed or written."""
+    from recipe_editor.io.recipe_json import dump_recipe, recipe_from_json, recipe_to_json
+
+    try:
+        recipe_from_json(recipe_to_json(recipe), where)
+    except LoadError as exc:
+        raise ValueError(f"not written, the recipe could not be opened again: "
+                         f"{exc.summary()}") from None
+    return dump_recipe(recipe)
+
+
 def run(args: argparse.Namespace) -> int:
     """Extract from every shot; 2 for usage errors, 1 if any shot could not be extracted."""
-    from recipe_editor.io.recipe_json import dump_recipe, save_recipe
+    from recipe_editor.io.atomic import atomic_write_text
 
     targets = split_names(args.targets)
     if not targets:
-        print("recipe-editor extract: --targets names no avar", file=sys.stderr)
-        return 2
+        return usage_error("extract", "--targets names no avar")
+    if args.min_shift is not None and args.max_shift is not None \
+            and args.min_shift > args.max_shift:
+        return usage_error("extract", f"--min-shift {args.min_shift:g} is above --max-shift "
+                           f"{args.max_shift:g}")
     shots: list[str] = list(args.shots)
-    several = len(shots) > 1
-    out_dir: Path | None = None
-    if several:
-        if not args.output:
-            print("recipe-editor extract: with several shots, -o must name a folder",
-                  file=sys.stderr)
-            return 2
-        out_dir = Path(args.output)
-        if out_dir.exists() and not out_dir.is_dir():
-            print(f"recipe-editor extract: -o {args.output}: not a folder (several shots "
-                  "write one recipe each)", file=sys.stderr)
-            return 2
-        stems = [Path(s).stem for s in shots]
-        clash = sorted({s for s in stems if stems.count(s) > 1})
-        if clash:
-            print(f"recipe-editor extract: several shots would write {clash[0]}.json",
-                  file=sys.stderr)
-            return 2
-        out_dir.mkdir(parents=True, exist_ok=True)
+    outputs: list[Path] | None = None
+    if len(shots) > 1 and not args.output:
+        return usage_error("extract", "with several shots, -o must name a folder")
+    if args.output:
+        try:
+            outputs, folder = plan(shots, args.output, lambda s: f"{Path(s).stem}.json",
+                                   file_suffixes=(".json",))
+            refuse_inputs(outputs, [(s, "an input shot") for s in shots])
+        except OutputError as exc:
+            return usage_error("extract", str(exc))
+        if folder:
+            try:
+                Path(args.output).mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                return fail_with_problems([Problem(args.output, "", f"cannot make the folder: "
+                                                   f"{exc.strerror or exc}")])
 
     settings = {"min_shift": args.min_shift, "max_shift": args.max_shift,
                 "highpass": args.highpass}
     problems: list[Problem] = []
-    for path in progress(shots, "extract"):
+    bar = Progress(shots, "extract")
+    for i, path in enumerate(bar):
         try:
             shot = load_example_shot(path, getattr(args, "clip", None))
             extraction = extract_ingredient(
@@ -155,18 +171,21 @@ def run(args: argparse.Namespace) -> int:
         except ExtractionError as exc:
             problems.append(Problem(path, "", str(exc)))
             continue
-        print_table(extraction, path, sys.stderr)
+        table = io.StringIO()
+        print_table(extraction, path, table)
+        bar.write(table.getvalue())
         recipe = extraction_recipe(extraction, shot, path, settings)
+        target = str(outputs[i]) if outputs is not None else "stdout"
         try:
-            if out_dir is not None:
-                save_recipe(recipe, out_dir / f"{Path(path).stem}.json")
-            elif args.output:
-                save_recipe(recipe, args.output)
+            text = _check_recipe(recipe, target)
+            if outputs is not None:
+                atomic_write_text(outputs[i], text)
             else:
-                sys.stdout.write(dump_recipe(recipe))
+                sys.stdout.write(text)
         except OSError as exc:
-            target = args.output or "stdout"
-            problems.append(Problem(str(target), "", f"cannot write: {exc.strerror or exc}"))
+            problems.append(Problem(target, "", f"cannot write: {exc.strerror or exc}"))
+        except ValueError as exc:
+            problems.append(Problem(path, "", str(exc)))
     if problems:
         return fail_with_problems(problems)
     return 0

@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from recipe_editor.cli._common import fail_with_problems, split_names
+from recipe_editor.cli._common import fail_with_problems, split_names, usage_error
 from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.shots import load_shot
@@ -44,8 +44,15 @@ def parse_frames(text: str) -> np.ndarray:
         raise FramesError(f"--frames {text!r}: STEP must be > 0")
     if end < start:
         raise FramesError(f"--frames {text!r}: END must not be before START")
+    # END - START overflows to infinity for -1e308:1e308: then it is simply too many frames.
+    span = (end - start) / step
+    if not math.isfinite(span):
+        span = end / step - start / step
+    if not math.isfinite(span) or span >= MAX_FRAMES:
+        shown = f"{span + 1:.3g}" if math.isfinite(span) else "more than 1e308"
+        raise FramesError(f"--frames {text!r}: {shown} frames is over the {MAX_FRAMES} limit")
     # The small slack keeps END itself when (END-START)/STEP lands a hair under an integer.
-    count = math.floor((end - start) / step + 1e-9) + 1
+    count = math.floor(span + 1e-9) + 1
     if count > MAX_FRAMES:
         raise FramesError(f"--frames {text!r}: {count} frames is over the {MAX_FRAMES} limit")
     times = start + step * np.arange(count, dtype=float)
@@ -59,12 +66,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         times = parse_frames(args.frames)
     except FramesError as exc:
-        print(f"recipe-editor sample: error: {exc}", file=sys.stderr)
-        return 2
+        return usage_error("sample", str(exc))
     names = split_names(args.avars)
     if not names:
-        print("recipe-editor sample: error: --avars names no avar", file=sys.stderr)
-        return 2
+        return usage_error("sample", "--avars names no avar")
     shot = load_shot(args.shot, clip=args.clip)
     missing = [n for n in names if n not in shot.avars]
     if missing:

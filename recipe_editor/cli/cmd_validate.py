@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from recipe_editor.cli._common import fail_with_problems
+from recipe_editor.cli._common import fail_with_problems, terminal_safe
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.jsonload import MAX_RECIPE_BYTES, MAX_SHOT_BYTES, read_json
 from recipe_editor.io.shots import JSON_SUFFIXES, is_character_file, is_usd_path, load_shot
@@ -22,15 +22,28 @@ def validate_file(path: str, clip: str | None = None) -> list[Problem]:
     """Every problem in ``path`` (empty when it loads cleanly); never raises LoadError.
     A character file (glTF, BVH, UsdSkel) is read whole and its ``clip`` (default: the
     first) made a shot."""
+    return check_file(path, clip)[0]
+
+
+def check_file(path: str, clip: str | None = None) -> tuple[list[Problem], list[str]]:
+    """Every problem in ``path``, and for an OpenUSD shot every other layer its stage read
+    (``"subLayer @./anim.usda@ (/shots/anim.usda)"``); never raises LoadError."""
     try:
         if is_character_file(path):
             load_shot(path, clip=clip)
-            return []
+            return [], []
         if is_usd_path(path):
-            from recipe_editor.io.usd import read_usd
+            from recipe_editor.io.usd import read_usd_layers
 
-            read_usd(path)
-            return []
+            _, layers = read_usd_layers(path)
+            return [], [use.describe() for use in layers if use.arc != "root"]
+    except LoadError as exc:
+        return exc.problems, []
+    return _check_json(path), []
+
+
+def _check_json(path: str) -> list[Problem]:
+    try:
         obj = read_json(path, max_bytes=max(MAX_RECIPE_BYTES, MAX_SHOT_BYTES))
         fmt = obj.get("format") if isinstance(obj, dict) else None
         if fmt == "animation-recipe":
@@ -60,14 +73,23 @@ def validate_file(path: str, clip: str | None = None) -> list[Problem]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Validate every file; 0 when all are good, 1 when any is bad."""
+    """Validate every file; 0 when all are good, 1 when any is bad.
+
+    An OpenUSD shot whose stage read other layers lists them under its ``ok``: composition
+    never reads a file the user did not see named.
+    """
     status = 0
     for path in args.files:
-        problems = validate_file(path, args.clip)
+        problems, layers = check_file(path, args.clip)
         if problems:
             fail_with_problems(problems)
             status = 1
+        elif layers:
+            more = f"{len(layers)} more layer" + ("s" if len(layers) > 1 else "")
+            print(terminal_safe(f"{path}: ok, reading {more}:"))
+            for line in layers:
+                print(f"  {terminal_safe(line)}")
         else:
-            print(f"{path}: ok")
+            print(terminal_safe(f"{path}: ok"))
         sys.stdout.flush()
     return status
