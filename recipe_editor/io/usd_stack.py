@@ -9,12 +9,13 @@ file is, before OpenUSD reads a byte of it (``docs/robustness.md``):
 - it must be a regular file (a FIFO would block the reader forever, a device never ends);
 - the shot and all its layers together stay within the shot size limit;
 - it must open as an OpenUSD layer (``/etc/passwd`` does not);
-- subLayers must not form a cycle, and a stage holds at most :data:`MAX_LAYERS` layers;
+- no layer may reach itself again through its arcs (a cycle), and a stage holds at
+  most :data:`MAX_LAYERS` layers;
 - binary (crate) layers are first opened, with the whole stage, in a child process:
   OpenUSD can crash, not raise, on a damaged one, and a crash in the editor would take
   the animator's unsaved work with it. Text layers go through OpenUSD's checked parser.
 
-:func:`open_stage` then composes the stage from exactly these layers and turns every
+:meth:`LayerStack.compose` then composes the stage from exactly these layers and turns every
 composition error OpenUSD reports into a problem. Every problem names the file the user
 gave, so a shot's messages all start with its name.
 """
@@ -168,12 +169,11 @@ class LayerStack:
                 continue
             key = os.path.realpath(resolved)
             if key in chain:
-                if arc == "subLayer":
-                    loop = " -> ".join(Path(p).name for p in (*chain[chain.index(key):], key))
-                    w.problems.append(self._arc_problem(use, arc, asset, f"makes a cycle of "
-                                                        f"subLayers: {loop}"))
-                # A reference back into a layer on the chain is legal USD when it names another
-                # prim; a real cycle of arcs is a composition error OpenUSD reports.
+                # Also for references: OpenUSD quietly drops some reference cycles, and a
+                # layer reaching another prim of its own writes an internal reference (</p>).
+                loop = " -> ".join(Path(p).name for p in (*chain[chain.index(key):], key))
+                w.problems.append(self._arc_problem(use, arc, asset, f"makes a cycle of "
+                                                    f"layers: {loop}"))
                 continue
             dep = self._check_file(w, resolved, arc, asset, use.path)
             if dep is not None:

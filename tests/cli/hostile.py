@@ -157,7 +157,7 @@ CASES: tuple[Case, ...] = (
     Case("/etc/passwd as a subLayer", ("validate", "sublayers_passwd.usda"),
          1, "subLayer @/etc/passwd@: not a readable OpenUSD layer"),
     Case("a layer that sublayers itself", ("validate", "sublayers_itself.usda"),
-         1, "makes a cycle of subLayers: sublayers_itself.usda -> sublayers_itself.usda"),
+         1, "makes a cycle of layers: sublayers_itself.usda -> sublayers_itself.usda"),
     Case("validate lists every layer a stage read", ("validate", "layered.usda"), 0, "",
          stdout=None),
     Case("-o is the recipe", ("apply", "r.json", "s.json", "-o", "r.json"),

@@ -453,7 +453,7 @@ customLayerData = {
                                         ["subLayer @./crashers@", "is a directory"], ""),
         "usd_sublayer_cycle.usda": (_sublayered("./usd_sublayer_cycle.usda"),
                                     ["subLayer @./usd_sublayer_cycle.usda@",
-                                     "makes a cycle of subLayers"], ""),
+                                     "makes a cycle of layers"], ""),
         "usd_sublayer_damaged_text.usda": (_sublayered("./usd_truncated.usda"),
                                            ["subLayer @./usd_truncated.usda@",
                                             "not a readable OpenUSD layer"], ""),
@@ -470,7 +470,8 @@ customLayerData = {
                                        ["reference @./crashers/usdc_one_byte_changed.usdc@",
                                         "OpenUSD crashed reading this layer"], ""),
         "usd_reference_cycle.usda": (_arc("references", "./usd_reference_cycle.usda", "</fish>"),
-                                     ["cannot compose the OpenUSD stage", "Cycle detected"], ""),
+                                     ["reference @./usd_reference_cycle.usda@",
+                                      "makes a cycle of layers"], ""),
         "usd_reference_unresolved_prim.usda": (
             USDA.replace('def "fish"\n', 'def "fish" (references = </no_such_prim>)\n'),
             ["cannot compose the OpenUSD stage", "Unresolved reference prim path"], ""),
