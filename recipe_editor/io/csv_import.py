@@ -119,19 +119,20 @@ def load_csv_shot(
 
 
 def _read_text(file: str) -> str:
+    from recipe_editor.io.files import read_regular, stat_regular
+
+    size = stat_regular(file).st_size  # a FIFO would block the read forever
+    if size > MAX_CSV_BYTES:
+        raise LoadError(Problem(file, "", f"the file is {size} bytes; the limit is "
+                                f"{MAX_CSV_BYTES}"))
+    data = read_regular(file, MAX_CSV_BYTES + 1)
+    if len(data) > MAX_CSV_BYTES:
+        raise LoadError(Problem(file, "", f"the file is over the limit of {MAX_CSV_BYTES} bytes"))
     try:
-        size = os.path.getsize(file)
-        if size > MAX_CSV_BYTES:
-            raise LoadError(Problem(file, "", f"the file is {size} bytes; the limit is "
-                                    f"{MAX_CSV_BYTES}"))
-        with open(file, encoding="utf-8-sig", newline="") as fh:
-            return fh.read()
-    except FileNotFoundError:
-        raise LoadError(Problem(file, "", "no such file")) from None
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise LoadError(Problem(file, "", f"not UTF-8 text ({exc.reason})")) from None
-    except OSError as exc:
-        raise LoadError(Problem(file, "", f"cannot read: {exc.strerror or exc}")) from None
+    return text
 
 
 def _parse(text: str, file: str) -> tuple[list[str], np.ndarray, list[np.ndarray]]:
