@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -472,3 +473,134 @@ def test_character_byte_mutations_only_raise_load_error(data: st.DataObject,
     path = fuzz_dir / f"mutant_bytes{Path(name).suffix}"
     path.write_bytes(blob)
     load_character_or_refuse(path)
+
+
+# ---------------------------------------------------------------- USD layer stacks
+
+#: Layer files a fuzzed stack may point an arc at, by what they are. Good ones compose;
+#: every other kind must make the whole shot a LoadError (never a hang, a crash, or a shot
+#: silently missing the layer's avars).
+GOOD_LAYERS = ("anim.usda", "over.usda", "anim.usdc")
+BAD_LAYERS = ("truncated.usda", "garbage.usdc", "crasher.usdc", "missing.usda", "pipe.usda",
+              "folder.usda", "notes.txt", "/dev/null", "/etc/passwd",
+              "http://example.com/anim.usda", "../outside/missing.usda")
+CRATES = ("anim.usdc", "crasher.usdc")
+SEED_SHOT = load_shot_json(GOOD / "shot_format_example.json")
+STACK_HEAD = """#usda 1.0
+(
+    defaultPrim = "fish"
+    endTimeCode = 48
+    startTimeCode = 1
+    timeCodesPerSecond = 24
+{sublayers})
+"""
+
+
+@pytest.fixture(scope="module")
+def stack_dir(fuzz_dir: Path) -> Path:
+    import shutil
+
+    folder = fuzz_dir / "stack"
+    folder.mkdir()
+    write_usd(load_shot_json(GOOD / "shot_format_example.json"), folder / "seed.usda")
+    seed = (folder / "seed.usda").read_text("utf-8")
+    (folder / "anim.usda").write_text(seed, encoding="utf-8")
+    write_usd(load_shot_json(GOOD / "shot_format_example.json"), folder / "anim.usdc")
+    prim = re.search(r'defaultPrim = "([^"]+)"', seed)
+    assert prim is not None
+    (folder / "over.usda").write_text(f'#usda 1.0\n(\n    defaultPrim = "{prim.group(1)}"\n)\n'
+                                      f'over "{prim.group(1)}"\n{{\n}}\n', "utf-8")
+    (folder / "truncated.usda").write_text(seed[: len(seed) // 2], encoding="utf-8")
+    (folder / "garbage.usdc").write_bytes(bytes(range(256)) * 4)
+    shutil.copyfile(GOOD.parent / "bad" / "crashers" / "usdc_one_byte_changed.usdc",
+                    folder / "crasher.usdc")
+    os.mkfifo(folder / "pipe.usda")
+    (folder / "folder.usda").mkdir()
+    (folder / "notes.txt").write_text("not a layer\n", encoding="utf-8")
+    return folder
+
+
+@st.composite
+def layer_stack(draw: st.DrawFn) -> tuple[list[tuple[str, str]], dict[str, list[tuple[str, str]]]]:
+    """Arcs of a root layer and of 0-2 middle layers: ``(kind, target)`` pairs, where a
+    target is a pool file, ``mid0.usda``/``mid1.usda`` or ``root.usda`` itself."""
+    pool = st.sampled_from(GOOD_LAYERS * 3 + BAD_LAYERS)
+    kinds = st.sampled_from(("subLayers", "subLayers", "references", "payload"))
+    n_mid = draw(st.integers(0, 2))
+    mids = [f"mid{i}.usda" for i in range(n_mid)]
+    target = pool | st.sampled_from(mids) if mids else pool
+    middle = {m: draw(st.lists(st.tuples(kinds, pool | st.just("root.usda")), max_size=2))
+              for m in mids}
+    root = draw(st.lists(st.tuples(kinds, target), max_size=3))
+    return root, middle
+
+
+def _stack_text(arcs: list[tuple[str, str]], *, head: bool) -> str:
+    def asset(name: str) -> str:
+        return name if "/" in name or ":" in name else f"./{name}"
+
+    # An asset listed twice in one arc list is a syntax error in OpenUSD's own parser.
+    subs, refs, pays = (list(dict.fromkeys(asset(t) for k, t in arcs if k == kind))
+                        for kind in ("subLayers", "references", "payload"))
+    listed = ", ".join(f"@{s}@" for s in subs)
+    sublayers = f"    subLayers = [{listed}]\n" if subs else ""
+    # A middle layer has a default prim too, so that it can be referenced.
+    text = STACK_HEAD.format(sublayers=sublayers) if head else (
+        f'#usda 1.0\n(\n    defaultPrim = "fish"\n{sublayers})\n')
+    meta = []
+    if refs:
+        meta.append("references = [" + ", ".join(f"@{r}@" for r in refs) + "]")
+    if pays:
+        meta.append("payload = [" + ", ".join(f"@{p}@" for p in pays) + "]")
+    prim = "def" if head else "over"
+    if not meta:
+        return text + f'{prim} "fish"\n{{\n}}\n'
+    return text + f'{prim} "fish" ({"; ".join(meta)})\n{{\n}}\n'
+
+
+def _stack_is_good(arcs: list[tuple[str, str]], middle: dict[str, list[tuple[str, str]]],
+                   seen: tuple[str, ...] = ("root.usda",)) -> bool:
+    for _, target in arcs:
+        if target in middle:
+            if target in seen or not _stack_is_good(middle[target], middle, (*seen, target)):
+                return False
+        elif target not in GOOD_LAYERS:
+            return False
+    return True
+
+
+def _targets(arcs: list[tuple[str, str]], middle: dict[str, list[tuple[str, str]]]) -> set[str]:
+    out = {t for _, t in arcs}
+    for m in list(out & set(middle)):
+        out |= {t for _, t in middle[m]}
+    return out
+
+
+@settings(max_examples=60, **FUZZ_SETTINGS)
+@given(stack=layer_stack())
+def test_usd_layer_stacks_load_only_when_every_layer_is_good(
+        stack: tuple[list[tuple[str, str]], dict[str, list[tuple[str, str]]]],
+        stack_dir: Path) -> None:
+    import faulthandler
+
+    root_arcs, middle = stack
+    for name, arcs in middle.items():
+        (stack_dir / name).write_text(_stack_text(arcs, head=False), encoding="utf-8")
+    for stale in ({"mid0.usda", "mid1.usda"} - set(middle)):
+        (stack_dir / stale).unlink(missing_ok=True)
+    root = stack_dir / "root.usda"
+    root.write_text(_stack_text(root_arcs, head=True), encoding="utf-8")
+    # A FIFO opened by mistake would block forever: fail loudly instead of hanging the suite.
+    faulthandler.dump_traceback_later(240, exit=True)
+    try:
+        value = load_or_refuse(read_usd, root)
+        if not _targets(root_arcs, middle) & set(CRATES):
+            # validate agrees (skipped with crates: each costs a guard process).
+            assert (validate_file(str(root)) == []) == (value is not None)
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+    good = _stack_is_good(root_arcs, middle)
+    assert (value is not None) == good, (root_arcs, middle)
+    if value is not None and _targets(root_arcs, middle) & {"anim.usda", "anim.usdc"}:
+        # The avars of every layer reached are there: nothing is silently left out.
+        assert value.avars == SEED_SHOT.avars
