@@ -1,8 +1,8 @@
 """Benchmark: every hostile command of ``tests/cli/hostile.py``, as a real process.
 
 Prints one line per case: its exit status, peak memory (the command and the guard
-process it may start), wall time and the first line of its message, then the largest
-peak. The cases are those ``tests/cli/test_hostile_cli.py`` checks.
+process it may start), wall time and its message (the stderr line the case expects, else
+the last one), then the largest peak. The cases are those ``tests/cli/test_hostile_cli.py`` checks.
 
     .venv/bin/python benchmarks/bench_hostile.py
 """
@@ -25,7 +25,9 @@ def main() -> None:
         folder = prepare(Path(tmp) / "hostile")
         for case in CASES:
             r = run_case(case, folder)
-            first = (r.stderr.strip().splitlines() or [""])[0]
+            lines = r.stderr.strip().splitlines() or [""]
+            first = next((line for line in lines if case.message and case.message in line),
+                         lines[-1])
             ok = "" if r.status == case.status and case.message in r.stderr else "  UNEXPECTED"
             print(f"hostile {case.name}: exit {r.status}, peak {r.peak_mb:.0f} MB, "
                   f"{r.seconds:.2f} s: {first[:160]}{ok}")

@@ -13,6 +13,8 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from recipe_editor.io.errors import Problem
+
 
 class OutputError(ValueError):
     """A usage error in ``-o`` (exit status 2); the message says what to write instead."""
@@ -63,6 +65,15 @@ def plan(inputs: Sequence[str], out: str, name_for: Callable[[str], str], *,
         if p.is_dir():
             raise OutputError(f"{p} is a folder, so the output cannot be written there")
     return paths, folder
+
+
+def make_folder(out: str) -> list[Problem]:
+    """Create the output folder ``out`` (and its parents); a problem if that fails."""
+    try:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return [Problem(out, "", f"cannot make the folder: {exc.strerror or exc}")]
+    return []
 
 
 def refuse_inputs(outputs: Sequence[Path], protected: Sequence[tuple[str, str]],

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from recipe_editor.cli._common import Progress, fail_with_problems, usage_error
-from recipe_editor.cli._outputs import OutputError, plan, refuse_inputs
+from recipe_editor.cli._outputs import OutputError, make_folder, plan, refuse_inputs
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.shots import SHOT_SUFFIXES
 
@@ -70,12 +70,9 @@ def run(args: argparse.Namespace) -> int:
     from recipe_editor.io.shots import load_shot_and_rig, save_shot
 
     recipe = load_recipe(args.recipe)
-    if folder:
-        try:
-            Path(args.output).mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            return fail_with_problems([Problem(args.output, "", f"cannot make the folder: "
-                                               f"{exc.strerror or exc}")])
+    unmade = make_folder(args.output) if folder else []
+    if unmade:
+        return fail_with_problems(unmade)
     problems: list[Problem] = []
     for shot_path, out_path in Progress(list(zip(shots, outputs, strict=True)), "apply"):
         try:

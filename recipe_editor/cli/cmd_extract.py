@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from recipe_editor.cli._common import Progress, fail_with_problems, split_names, usage_error
-from recipe_editor.cli._outputs import OutputError, plan, refuse_inputs
+from recipe_editor.cli._outputs import OutputError, make_folder, plan, refuse_inputs
 from recipe_editor.core.extraction import (
     Extraction,
     ExtractionError,
@@ -147,12 +147,9 @@ def run(args: argparse.Namespace) -> int:
             refuse_inputs(outputs, [(s, "an input shot") for s in shots])
         except OutputError as exc:
             return usage_error("extract", str(exc))
-        if folder:
-            try:
-                Path(args.output).mkdir(parents=True, exist_ok=True)
-            except OSError as exc:
-                return fail_with_problems([Problem(args.output, "", f"cannot make the folder: "
-                                                   f"{exc.strerror or exc}")])
+        unmade = make_folder(args.output) if folder else []
+        if unmade:
+            return fail_with_problems(unmade)
 
     settings = {"min_shift": args.min_shift, "max_shift": args.max_shift,
                 "highpass": args.highpass}
