@@ -43,6 +43,8 @@ _CRATE_MAGIC = b"PXR-USDC"
 #: Crate layers (real path, mtime, size) a guard process read without a crash, in this
 #: process: a character check and then the shot read start one guard, not two.
 _PROBED: set[tuple[str, int, int]] = set()
+#: The problem a guard process's crash gave, by the shot's crates (and root) as they were.
+_CRASHED: dict[tuple[tuple[str, int, int], ...], Problem] = {}
 _URL = re.compile(r"[A-Za-z][A-Za-z0-9+.\-]+:")
 _MB = 1024 * 1024
 
@@ -281,6 +283,11 @@ class LayerStack:
         if probe:
             self._touch_crates(w)
         elif w.unopened_crates:
+            known = _CRASHED.get(self._crates_key(w))
+            if known is not None:
+                # These very bytes crashed a guard process a moment ago (a character check,
+                # then the shot read): say so again without crashing another.
+                raise LoadError(known)
             self._guard(w)
             w = self.walk(open_crates=True)
             if w.problems:
@@ -336,14 +343,22 @@ class LayerStack:
         last = marks[-1] if marks else self.root
         crashed = next((u for u in w.uses + w.unopened_crates if u.path == last), None)
         status = f"exit status {result.returncode}"
-        if crashed is None or crashed.arc == "root":
+        if crashed is not None and crashed.arc != "root":
+            problem = self._problem(crashed, f"damaged OpenUSD data: OpenUSD crashed reading "
+                                    f"this layer ({crashed.path}, {status}); the shot was not "
+                                    "opened")
+        else:
             where = {"compose": "composing this stage", "read": "reading this stage's values"
-                     }.get(last, "this file")
-            raise LoadError(Problem(self.root, "", f"damaged OpenUSD data: OpenUSD crashed "
-                                    f"reading {where} ({status}); it was not opened"))
-        raise LoadError(self._problem(crashed, f"damaged OpenUSD data: OpenUSD crashed reading "
-                                      f"this layer ({crashed.path}, {status}); the shot was "
-                                      "not opened"))
+                     }.get(last, "this file" if crashed is not None or last == self.root
+                           else f"the layer {last}")
+            problem = Problem(self.root, "", f"damaged OpenUSD data: OpenUSD crashed reading "
+                              f"{where} ({status}); it was not opened")
+        _CRASHED[self._crates_key(w)] = problem
+        raise LoadError(problem)
+
+    def _crates_key(self, w: _Walk) -> tuple[tuple[str, int, int], ...]:
+        root = LayerUse(self.root, "root", "", "", 0, os.path.realpath(self.root))
+        return tuple(sorted({_crate_key(u) for u in (root, *w.unopened_crates)}))
 
     # ---------------------------------------------------------------- the stage
 
