@@ -135,7 +135,12 @@ class LayerStack:
         sublayers = [p for p in layer.subLayerPaths if p]
         composition = [p for p in layer.GetCompositionAssetDependencies() if p]
         try:
-            _, other_assets, payload_list = UsdUtils.ExtractExternalReferences(use.path)
+            with Tf.DiagnosticTrap() as trap:
+                try:
+                    _, other_assets, payload_list = UsdUtils.ExtractExternalReferences(use.path)
+                finally:
+                    trap.ClearWarnings()
+                    trap.ClearStatuses()
         except Tf.ErrorException:
             other_assets, payload_list = [], []
         payloads = set(payload_list)
@@ -371,7 +376,14 @@ class LayerStack:
         # No session layer: nothing is edited here, and composition errors then name only
         # the shot's own layers (a session layer's name holds an address, new every run).
         try:
-            stage = Usd.Stage.Open(root_layer, None, self._context)
+            # Composition errors come back below (GetCompositionErrors); OpenUSD also posts
+            # each as a warning, which would be printed to the terminal.
+            with Tf.DiagnosticTrap() as trap:
+                try:
+                    stage = Usd.Stage.Open(root_layer, None, self._context)
+                finally:
+                    trap.ClearWarnings()
+                    trap.ClearStatuses()
         except Tf.ErrorException as exc:
             raise LoadError(Problem(self.root, "", f"cannot compose the OpenUSD stage: "
                                     f"{first_line(exc)}")) from None
