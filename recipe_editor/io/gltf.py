@@ -39,6 +39,7 @@ import io
 import json
 import os
 import re
+import stat
 import struct
 import urllib.parse
 import warnings
@@ -61,6 +62,7 @@ from recipe_editor.io.character import (
     sized_joints,
 )
 from recipe_editor.io.errors import LoadError, Problem
+from recipe_editor.io.files import not_regular_message
 
 #: A ``.glb`` or ``.gltf`` file larger than this is refused before it is read.
 MAX_GLTF_BYTES = 512 * 1024 * 1024
@@ -288,7 +290,11 @@ class _Reader:
                             "opened)")
         full = folder / target
         try:
-            size = full.stat().st_size
+            st = full.stat()
+            if not stat.S_ISREG(st.st_mode):
+                # A FIFO would block the read forever.
+                raise self.fail(where, f"{name} {not_regular_message(st.st_mode)}")
+            size = st.st_size
             if size > MAX_BUFFER_BYTES:
                 raise self.fail(where, f"{name} is {size / 2**20:.0f} MB; the limit is "
                                 f"{MAX_BUFFER_BYTES // 2**20} MB")

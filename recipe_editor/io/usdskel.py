@@ -75,12 +75,16 @@ def is_skel_character(path: str | os.PathLike[str]) -> bool:
 
 
 def _skeleton_stage(path: str | os.PathLike[str]) -> Any:
+    from recipe_editor.core.limits import MAX_SHOT_BYTES
+    from recipe_editor.io.files import read_regular, stat_regular
+
     try:
-        with Path(path).open("rb") as fh:
-            head = fh.read(8)
-            # A text layer without the word cannot define one: no need to compose it.
-            if head.startswith(b"#usda") and b"Skeleton" not in fh.read():
-                return None
+        # Never open a FIFO (it would block forever) nor read past the shot size limit.
+        stat_regular(path)
+        data = read_regular(path, MAX_SHOT_BYTES + 1)
+        # A text layer without the word cannot define one: no need to compose it.
+        if data.startswith(b"#usda") and b"Skeleton" not in data:
+            return None
         stage = _stage(path)
         return stage if _skeletons(stage) else None
     except (LoadError, OSError):

@@ -404,3 +404,20 @@ def test_a_rewritten_sublayer_is_read_again(tmp_path: Path) -> None:
     second = read_usd(shot)
     assert first.avars["root.rz"].knots[1].value == 12.0  # type: ignore[union-attr]
     assert second.avars["root.rz"].knots[1].value == 40.0  # type: ignore[union-attr]
+
+
+def test_a_fifo_as_a_gltf_buffer_is_refused(tmp_path: Path) -> None:
+    os.mkfifo(tmp_path / "buffer.bin")
+    gltf = tmp_path / "fifo_buffer.gltf"
+    gltf.write_text(json.dumps({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "a"}], "buffers": [{"byteLength": 16, "uri": "buffer.bin"}],
+        "bufferViews": [{"buffer": 0, "byteLength": 16}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "type": "SCALAR", "count": 4}],
+        "animations": [{"name": "c", "samplers": [{"input": 0, "output": 0}],
+                        "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}]}],
+    }), encoding="utf-8")
+    with pytest.raises(LoadError) as info:
+        load_shot(gltf)
+    assert any("buffer.bin is a FIFO (named pipe), not a regular file" in p.message
+               for p in info.value.problems), info.value.problems
