@@ -11,22 +11,26 @@ with ``fc = 1 / cutoff_period``.
 A periodic signal (one cycle, without the repeated end sample) is filtered as it is.
 
 A non-periodic signal needs its ends handled, or the FFT's implied wrap-around joins
-the last sample to the first.  Three steps:
+the last sample to the first, and a filter needs samples past each end to filter the
+ends themselves.  The signal is continued past each end by a model of the motion that
+is there, then filtered:
 
-1. The straight line through the first and last samples is removed (it is the slowest
-   motion there is: a low-pass keeps it, a high-pass drops it).
-2. The rest is continued past each end by linear prediction (an autoregressive model
-   fitted by Burg's method, which is always stable, on about one sample per frame) for
-   ``PREDICT_PERIODS`` cutoff periods, so a swim stroke that is cut off by the shot's
-   end carries on as a stroke instead of being bent toward a mirror image.
+1. The *stroke*: the dominant period shorter than the cutoff (the peak of the
+   Hann-windowed spectrum, interpolated between bins), on about one sample per frame.
+2. At each end, the last ``FIT_STROKES`` strokes are fitted by least squares with a
+   straight line (the slow trend) plus ``STROKE_HARMONICS`` harmonics of that period,
+   and the signal is continued by that model for ``PREDICT_PERIODS`` cutoff periods (and
+   as far again as the caller reads past the end, ``reach``); the fit's miss at the last
+   sample fades out over a quarter stroke, so the continuation starts on the signal.
+   A swim stroke cut off mid-swing by the end of the shot carries on as a stroke, so
+   the high-passed tail keeps swimming right up to the last frame, and past it.
 3. The padded signal, minus the line through *its* ends, followed by its odd reflection,
    is one period of a signal continuous in value and slope, which is filtered; the
-   original span is cropped back out.
+   original span (and ``reach``) is cropped back out.
 """
 
 from __future__ import annotations
 
-from operator import mul
 from typing import Literal
 
 import numpy as np
@@ -36,8 +40,10 @@ from scipy import fft as sfft
 DEFAULT_ORDER = 4.0
 #: How far (in cutoff periods) a non-periodic signal is continued past each end.
 PREDICT_PERIODS = 2.0
-#: Order of the linear-prediction model that continues it.
-PREDICT_ORDER = 8
+#: The continuation's model: this many harmonics of the stroke, plus a line, fitted over the
+#: last ``FIT_STROKES`` strokes at each end.
+STROKE_HARMONICS = 3
+FIT_STROKES = 2.0
 
 
 def response(freqs: np.ndarray, kind: Literal["highpass", "lowpass"], cutoff_period: float,
@@ -66,12 +72,19 @@ def fft_filter(
     order: float | None = None,
     periodic: bool = False,
     dt: float = 1.0,
+    reach: tuple[int, int] = (0, 0),
+    slopes: tuple[float | None, float | None] = (None, None),
 ) -> np.ndarray:
     """``values`` (uniform samples ``dt`` frames apart) filtered with zero phase.
 
     ``cutoff_period`` is in frames.  With ``periodic`` the samples are one cycle of a periodic
     signal (the first sample is not repeated at the end); otherwise the ends are handled as
-    the module docstring says, so no wrap-around artefact shows at either end.
+    the module docstring says, so no wrap-around artefact shows at either end, and
+    ``reach = (before, after)`` also returns that many samples of the filtered continuation
+    before the first sample and after the last (the result then has ``before + n + after``
+    samples).  ``slopes`` are what the signal goes on with (per frame) before its start and
+    after its end where no stroke carries on (``None``: its own tangent there), e.g. 0 for a
+    curve that is held past its knots.
     """
     x = np.asarray(values, dtype=float)
     if x.ndim != 1:
@@ -80,22 +93,26 @@ def fft_filter(
         raise ValueError(f"dt must be > 0 (got {dt!r})")
     if not (np.isfinite(cutoff_period) and cutoff_period > 0):
         raise ValueError(f"cutoff_period must be a finite number > 0 (got {cutoff_period!r})")
+    before, after = (int(r) for r in reach)
+    if before < 0 or after < 0 or (periodic and (before or after)):
+        raise ValueError(f"reach must be two counts >= 0, and (0, 0) when periodic (got {reach!r})")
     n = x.size
     if n == 0:
         return x.copy()
     if periodic:
         return _apply(x, kind, cutoff_period, order, dt)
     if n == 1:
-        return x.copy() if kind == "lowpass" else np.zeros(1)
-    line = x[0] + (x[-1] - x[0]) * np.arange(n) / (n - 1)
-    rest = x - line
-    pad = _fast_pad(n, int(min(np.ceil(PREDICT_PERIODS * cutoff_period / dt), 4 * n)))
-    step = max(1, round(1.0 / dt))
-    after = _predict(rest, pad, step)
-    before = _predict(rest[::-1], pad, step)[::-1]
-    padded = np.concatenate([before, rest, after])
-    out = _filter_ends_safe(padded, kind, cutoff_period, order, dt)[before.size:before.size + n]
-    return out + line if kind == "lowpass" else out
+        out = np.full(before + 1 + after, x[0])
+        return out if kind == "lowpass" else np.zeros_like(out)
+    pad = _fast_pad(n + before + after,
+                    int(min(np.ceil(PREDICT_PERIODS * cutoff_period / dt), 4 * n)))
+    period = stroke_period(x, cutoff_period, dt)
+    first, last = slopes
+    ahead = continuation(x, pad + after, period, dt, slope=last)
+    behind = continuation(x[::-1], pad + before, period, dt,
+                          slope=None if first is None else -first)[::-1]
+    padded = np.concatenate([behind, x, ahead])
+    return _filter_ends_safe(padded, kind, cutoff_period, order, dt)[pad:pad + before + n + after]
 
 
 def _fast_pad(n: int, pad: int) -> int:
@@ -124,59 +141,122 @@ def _filter_ends_safe(x: np.ndarray, kind: Literal["highpass", "lowpass"], cutof
     return out + line if kind == "lowpass" else out
 
 
-def _burg(x: np.ndarray, order: int) -> np.ndarray:
-    """AR coefficients ``a`` (``a[0] == 1``) of ``x`` by Burg's method; all roots stable."""
-    f = x.copy()
-    b = x.copy()
-    a = np.array([1.0])
-    for _ in range(order):
-        ef, eb = f[1:], b[:-1]
-        denom = float(np.dot(ef, ef) + np.dot(eb, eb))
-        if denom <= 0.0:
-            break
-        k = -2.0 * float(np.dot(ef, eb)) / denom
-        f, b = ef + k * eb, eb + k * ef
-        a = np.concatenate([a, [0.0]])
-        a = a + k * a[::-1]
-    return a
+def stroke_period(values: np.ndarray, cutoff_period: float, dt: float = 1.0) -> float | None:
+    """The dominant period (frames) of ``values`` shorter than ``cutoff_period``, at least
+    two frames and at most two thirds of the span; ``None`` when nothing oscillates."""
+    x = np.asarray(values, dtype=float)
+    # About one sample per frame: the stroke is frames long, and the spectrum costs less.
+    step = max(1, round(1.0 / dt))
+    coarse = x[::-1][::step][::-1]
+    h = dt * step
+    m = coarse.size
+    if m < 8:
+        return None
+    u = np.arange(m, dtype=float) - 0.5 * (m - 1)
+    line = coarse.mean() + u * (float(u @ coarse) / float(u @ u))
+    rest = (coarse - line) * np.hanning(m)
+    if not np.any(np.abs(rest) > 1e-12 * max(float(np.abs(coarse).max()), 1.0)):
+        return None
+    size = sfft.next_fast_len(4 * m, real=True)
+    power = np.abs(sfft.rfft(rest, size)) ** 2
+    freqs = sfft.rfftfreq(size, d=h)
+    band = np.flatnonzero((freqs > 1.0 / cutoff_period) & (freqs > 1.5 / (m * h))
+                          & (freqs <= min(0.5, 0.5 / h)))
+    if band.size == 0:
+        return None
+    i = int(band[np.argmax(power[band])])
+    if not (0 < i < power.size - 1 and power[i] >= power[i - 1] and power[i] >= power[i + 1]):
+        # The band's largest power at its edge: the slope of slower motion, not a stroke.
+        return None
+    # The peak between bins: a parabola through the log powers of the three bins.
+    a, b, c = np.log(power[i - 1:i + 2] + power[i] * 1e-12)
+    curve = a - 2.0 * b + c
+    shift = min(max(0.5 * (a - c) / curve, -0.5), 0.5) if curve < 0 else 0.0
+    f = freqs[i] + shift * (freqs[1] - freqs[0])
+    return 1.0 / f if f > 0 else None
 
 
-def _predict(x: np.ndarray, count: int, step: int) -> np.ndarray:
-    """``count`` samples continuing ``x`` past its end by linear prediction.
+def continuation(values: np.ndarray, count: int, period: float | None,
+                 dt: float = 1.0, *, slope: float | None = None) -> np.ndarray:
+    """``count`` samples continuing ``values`` past its end.
 
-    The model is fitted on every ``step``-th sample (about one per frame, so its memory spans
-    frames rather than sub-frames) and its prediction is interpolated back to full rate.
+    With a stroke (``period``): harmonics of it on a slow trend, fitted over the last
+    ``FIT_STROKES`` strokes, when they account for most of the motion there.  Otherwise a line
+    from the last sample with ``slope`` (per frame), or when that is ``None`` the tangent at
+    the end (a line through the last frame).
     """
+    x = np.asarray(values, dtype=float)
     if count <= 0:
         return np.zeros(0)
-    coarse = x[::-1][::step][::-1]  # every step-th sample, ending at the last one
-    order = min(PREDICT_ORDER, coarse.size // 3)
-    if order < 1 or not np.any(coarse):
-        return np.zeros(count)
-    a = _burg(coarse, order)
-    p = a.size - 1
-    if p < 1:
-        return np.zeros(count)
-    n_coarse = count // step + 2
-    # The recursion is a few hundred steps of an 8-term sum: plain floats beat numpy here,
-    # and it spares importing scipy.signal (most of a second) for one call.
-    coeffs = (-a[1:]).tolist()
-    history = coarse[-p:][::-1].tolist()  # newest first
-    predicted = []
-    for _ in range(n_coarse):
-        # sum(map(mul, ...)) adds the same products in the same order as a generator would,
-        # at half the cost.
-        value = sum(map(mul, coeffs, history))
-        predicted.append(value)
-        history.insert(0, value)
-        history.pop()
-    ahead = np.array(predicted)
-    # A stable model's prediction stays bounded; the clip guards a nearly unstable one.
-    span = float(np.ptp(x)) or 1.0
-    ahead = np.clip(ahead, float(x.min()) - span, float(x.max()) + span)
-    known_t = np.arange(n_coarse + 1) * step
-    known_v = np.concatenate([[x[-1]], ahead])
-    return np.interp(np.arange(1, count + 1), known_t, known_v)
+    ahead = dt * np.arange(0, count + 1)
+    out = None
+    if period is not None and period <= x.size * dt:
+        out = _stroke_continuation(x, ahead, period, dt)
+    if out is not None:
+        return out
+    if slope is None:
+        m = max(min(x.size, round(1.0 / dt) + 1), 2)
+        tau = dt * np.arange(1 - m, 1)
+        tau -= tau.mean()
+        slope = float(tau @ x[-m:]) / float(tau @ tau)
+    return x[-1] + slope * ahead[1:]
+
+
+def _stroke_continuation(x: np.ndarray, ahead: np.ndarray, period: float,
+                         dt: float) -> np.ndarray | None:
+    """The stroke model's continuation at times ``ahead`` past the end of ``x`` (``ahead[0]``
+    is 0, the last sample, and is dropped); ``None`` when the stroke explains less than half
+    of the motion beside the trend."""
+    n = x.size
+    harmonics = max(1, min(STROKE_HARMONICS, int(period / 3.0)))
+    m = max(min(n, round(FIT_STROKES * period / dt) + 1), 2)
+    # Fitted on about one sample per frame, ending at the last sample: enough rows for a few
+    # unknowns, at a fraction of the cost.
+    step = max(1, min(round(1.0 / dt), m // (4 * (3 + 2 * harmonics))))
+    tail = x[n - m:][::-1][::step][::-1]
+    if tail.size < 2 * (3 + 2 * harmonics):
+        return None
+    tau = dt * step * (np.arange(tail.size) - (tail.size - 1))
+    # The trend is fitted as a parabola (a turn bends over a few strokes; a line would leave
+    # the bend to the harmonics) and continued as its tangent at the end.
+    design = _design(tau, period, harmonics, bend=True)
+    gram = design.T @ design
+    # A whisper of ridge on the harmonics keeps the normal equations solvable (the trend is
+    # fitted exactly).
+    ridge = 1e-12 * max(float(np.trace(gram)), 1.0)
+    gram[np.arange(3, gram.shape[0]), np.arange(3, gram.shape[0])] += ridge
+    rhs = design.T @ tail
+    coef = np.linalg.solve(gram, rhs)
+    trend = np.linalg.solve(gram[:3, :3], rhs[:3])
+    miss = tail - design @ coef
+    rest = tail - design[:, :3] @ trend
+    if float(miss @ miss) > 0.5 * float(rest @ rest):
+        return None
+    coef = np.delete(coef, 2)
+    out = _design(ahead, period, harmonics) @ coef
+    # Start on the last sample: the fit's miss there fades out over a quarter stroke.
+    out = out[1:] + (x[-1] - out[0]) * np.exp(-ahead[1:] / (0.25 * period))
+    # The model is bounded (a line and sinusoids), but a poorly determined fit could swing
+    # wide: never further from the line than the signal's range.
+    room = float(np.ptp(x)) or max(abs(float(x[-1])), 1.0)
+    line = coef[0] + coef[1] * ahead[1:]
+    return np.clip(out, line - 2.0 * room, line + 2.0 * room)
+
+
+def _design(tau: np.ndarray, period: float, harmonics: int, *, bend: bool = False) -> np.ndarray:
+    """Columns 1, tau (and tau ** 2 with ``bend``), then cos and sin of each harmonic of
+    ``period`` at ``tau``."""
+    first = 3 if bend else 2
+    out = np.empty((tau.size, first + 2 * harmonics))
+    out[:, 0] = 1.0
+    out[:, 1] = tau
+    if bend:
+        out[:, 2] = tau * tau
+    if harmonics:
+        angle = np.outer(tau, (2.0 * np.pi / period) * np.arange(1, harmonics + 1))
+        out[:, first::2] = np.cos(angle)
+        out[:, first + 1::2] = np.sin(angle)
+    return out
 
 
 def _apply(x: np.ndarray, kind: Literal["highpass", "lowpass"], cutoff_period: float,

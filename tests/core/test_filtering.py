@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from recipe_editor.core.filtering import DEFAULT_ORDER, fft_filter, response
+from recipe_editor.core.filtering import (
+    DEFAULT_ORDER,
+    continuation,
+    fft_filter,
+    response,
+    stroke_period,
+)
 
 DT = 0.25
 T = np.arange(0.0, 400.0, DT)
@@ -95,3 +103,57 @@ def test_short_and_flat_inputs() -> None:
 def test_bad_parameters_are_refused(kind: str, cutoff: float, order: float | None) -> None:
     with pytest.raises(ValueError):
         fft_filter(np.ones(10), kind, cutoff, order=order)  # type: ignore[arg-type]
+
+
+def test_the_stroke_period_is_found_under_a_turn() -> None:
+    turn = 80.0 * np.tanh((T - 200.0) / 60.0)
+    strokes = 10.0 * np.sin(2 * np.pi * T / 17.0 + 1.1)
+    assert stroke_period(turn + strokes, 60.0, DT) == pytest.approx(17.0, rel=0.01)
+    assert stroke_period(turn, 60.0, DT) is None or stroke_period(turn, 60.0, DT) < 60.0
+    assert stroke_period(3.0 - 0.4 * T, 60.0, DT) is None
+    assert stroke_period(np.ones(5), 60.0, DT) is None
+
+
+def test_a_stroke_on_a_bending_turn_is_continued_as_it_goes_on() -> None:
+    """Cut off mid-swing, the stroke carries on past the end, on the turn's tangent."""
+    t = np.arange(0.0, 600.0, DT)
+    w_turn, w_swim = 2 * np.pi / 500.0, 2 * np.pi / 20.0
+    turn = 40.0 * np.sin(w_turn * t)
+    strokes = 12.0 * np.sin(w_swim * t + 0.7)
+    end = 1636  # frame 409: mid-stroke, mid-bend
+    period = stroke_period((turn + strokes)[:end + 1], 60.0, DT)
+    got = continuation((turn + strokes)[:end + 1], 80, period, DT)
+    tau = t[end + 1:end + 81] - t[end]
+    tangent = turn[end] + 40.0 * w_turn * np.cos(w_turn * t[end]) * tau
+    np.testing.assert_allclose(got, tangent + strokes[end + 1:end + 81], rtol=0, atol=0.03 * 12)
+
+
+def test_reach_returns_the_filtered_continuation_past_each_end() -> None:
+    strokes = 10.0 * np.sin(2 * np.pi * T / 20.0 + 1.1)
+    turn = 0.05 * T
+    inner = slice(40, T.size - 24)
+    out = fft_filter((turn + strokes)[inner], "highpass", 60.0, dt=DT, reach=(40, 24))
+    assert out.size == T.size
+    # The samples before and after the data swim on as the strokes do.
+    np.testing.assert_allclose(out, strokes, rtol=0, atol=0.03 * 10.0)
+    with pytest.raises(ValueError, match="reach"):
+        fft_filter(strokes, "highpass", 60.0, dt=DT, reach=(-1, 0))
+    with pytest.raises(ValueError, match="reach"):
+        fft_filter(strokes, "highpass", 60.0, dt=DT, periodic=True, reach=(1, 0))
+
+
+@settings(max_examples=60)
+@given(st.lists(st.floats(-1e3, 1e3), min_size=2, max_size=300),
+       st.floats(0.5, 200.0), st.sampled_from(["highpass", "lowpass"]),
+       st.integers(0, 50), st.integers(0, 50))
+def test_the_continuation_never_runs_away(values: list[float], cutoff: float, kind: str,
+                                          before: int, after: int) -> None:
+    """Whatever the samples, the filtered signal stays within a few times their range of them,
+    and its continuation past the ends grows at most as a line with the steepest slope they
+    have."""
+    x = np.array(values)
+    out = fft_filter(x, kind, cutoff, dt=DT, reach=(before, after))  # type: ignore[arg-type]
+    assert out.shape == (before + x.size + after,) and np.all(np.isfinite(out))
+    room = float(np.ptp(x)) + 1.0
+    centre = float(np.mean(x)) if kind == "lowpass" else 0.0
+    assert np.all(np.abs(out - centre) <= room * (8 + before + after))
