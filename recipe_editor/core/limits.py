@@ -103,3 +103,9 @@ MAX_SHOT_BYTES = 50 * _MB
 MAX_RIG_BYTES = 4 * _MB
 #: Deepest nesting of arrays and objects a JSON file may have (the formats need 7).
 MAX_DEPTH = 100
+
+# ------------------------------------------------------------------ engine budgets
+
+#: Most samples one filtered source may take (4 a frame: 1,000,000 frames).  Parts of a
+#: shot where the source is held or a straight line take none.
+MAX_FILTER_SAMPLES = 4_000_000

@@ -10,20 +10,27 @@ filter the source is sampled, filtered once per ingredient
 (:mod:`recipe_editor.core.filtering`), fitted back to a sparse spline once
 (:mod:`recipe_editor.core.fitting`), and that spline is transformed per
 target.  See ``docs/engine.md``.
+
+The module keeps no state: what one call may reuse from another (filtered sources, the
+samples they came from, fitted baked sources) lives in an :class:`ApplyCache` its owner
+passes in (the live document holds one).
 """
 
 from __future__ import annotations
 
 import heapq
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import replace
 
 import numpy as np
 
+from recipe_editor.core.limits import MAX_FILTER_SAMPLES
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe
-from recipe_editor.core.sampling import COLUMN_NAMES, SampleCache
+from recipe_editor.core.sampling import SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.ts import (
+    INTERP_CODES,
     ExtrapMode,
     Extrapolation,
     Interp,
@@ -218,7 +225,37 @@ def _is_periodic_spline(spline: Spline) -> bool:
             and spline.post_extrap.mode.is_loop)
 
 
-def _baked_spline(baked: BakedAvar, shot: Shot | None = None) -> Spline:
+class ApplyCache:
+    """What applying recipes may reuse from one call to the next: each baked source's fitted
+    spline, each filtered source, and the source samples they were filtered from (patched
+    beside a moved knot, ``core.sampling``).
+
+    Its owner (the live document holds one) passes it to every call; a call without one
+    computes everything and keeps nothing.  Entries are keyed by what they were computed from
+    (immutable splines, filters, frame ranges), so a stale entry is never returned; each store
+    is emptied when it fills.
+    """
+
+    def __init__(self, size: int = 256) -> None:
+        self._size = size
+        self._baked: dict[tuple[int, tuple[float, float] | None], tuple[BakedAvar, Spline]] = {}
+        self._filtered: dict[tuple[object, ...], tuple[Spline, Spline]] = {}
+        self.samples = SampleCache()
+
+    def clear(self) -> None:
+        """Forget everything."""
+        self._baked.clear()
+        self._filtered.clear()
+        self.samples.clear()
+
+    def _keep(self, store: dict, key: object, value: object) -> None:
+        if key not in store and len(store) >= self._size:
+            store.clear()
+        store[key] = value
+
+
+def _baked_spline(baked: BakedAvar, shot: Shot | None = None,
+                  cache: ApplyCache | None = None) -> Spline:
     """A sparse curve spline fitted to a baked avar's samples.
 
     Held outside, like the samples, unless ``shot`` loops: then one cycle, the frame range
@@ -235,7 +272,7 @@ def _baked_spline(baked: BakedAvar, shot: Shot | None = None) -> Spline:
     cycle = (float(shot.start), float(shot.end - shot.start + 1.0)) \
         if shot is not None and shot.loop and shot.end >= shot.start else None
     key = (hash(baked), cycle)
-    cached = _BAKED_CACHE.get(key)
+    cached = cache._baked.get(key) if cache is not None else None
     if cached is not None and cached[0] == baked:
         return cached[1]
     fitted = None
@@ -251,21 +288,20 @@ def _baked_spline(baked: BakedAvar, shot: Shot | None = None) -> Spline:
     if fitted is None:
         fitted = fit_spline(baked.times, baked.values, [baked.times[0], baked.times[-1]],
                             max_knots=int(baked.times.size))
-    if len(_BAKED_CACHE) >= 64:
-        _BAKED_CACHE.clear()
-    _BAKED_CACHE[key] = (baked, fitted)
+    if cache is not None:
+        cache._keep(cache._baked, key, (baked, fitted))
     return fitted
 
 
-_BAKED_CACHE: dict[tuple[int, tuple[float, float] | None], tuple[BakedAvar, Spline]] = {}
-
-
-def filtered_source(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> Spline:
+def filtered_source(ingredient: Ingredient, source_curve: Avar, shot: Shot,
+                    cache: ApplyCache | None = None) -> Spline:
     """``F(source)`` as a sparse spline valid wherever any target of ``ingredient`` reads it.
 
-    With no filter it is the source itself (a baked source fitted to a spline).
+    With no filter it is the source itself (a baked source fitted to a spline).  Raises
+    :class:`RecipeError` when filtering would need more than ``limits.MAX_FILTER_SAMPLES``
+    samples.
     """
-    spline = (_baked_spline(source_curve, shot) if isinstance(source_curve, BakedAvar)
+    spline = (_baked_spline(source_curve, shot, cache) if isinstance(source_curve, BakedAvar)
               else source_curve)
     flt = ingredient.filter
     if flt is None or not spline.knot_count:
@@ -276,23 +312,30 @@ def filtered_source(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> S
     # an edit of a target's scale or offset, or a second ingredient on the same source,
     # reuses it.
     key = (id(spline), flt, window)
-    cached = _FILTER_CACHE.get(key)
+    cached = cache._filtered.get(key) if cache is not None else None
     if cached is not None and cached[0] is spline:
         return cached[1]
-    result = _filter_and_fit(spline, flt, shifts, shot)
-    if len(_FILTER_CACHE) >= 256:
-        _FILTER_CACHE.clear()
-    _FILTER_CACHE[key] = (spline, result)
+    result = _filter_and_fit(ingredient, spline, shifts, shot, cache)
+    if cache is not None:
+        cache._keep(cache._filtered, key, (spline, result))
     return result
 
 
-_FILTER_CACHE: dict[tuple[object, ...], tuple[Spline, Spline]] = {}
+def _check_budget(ingredient: Ingredient, samples: int, frames: float) -> None:
+    if samples > MAX_FILTER_SAMPLES:
+        raise RecipeError(
+            f"ingredient {ingredient.name!r}: filtering {ingredient.source} over "
+            f"{frames:,.0f} frames would take {samples:,} samples, over the limit of "
+            f"{MAX_FILTER_SAMPLES:,} ({MAX_FILTER_SAMPLES // SAMPLES_PER_FRAME:,} frames)")
 
 
-def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot) -> Spline:
-    from recipe_editor.core.filtering import fft_filter
+def _filter_and_fit(ingredient: Ingredient, spline: Spline, shifts: list[float], shot: Shot,
+                    cache: ApplyCache | None) -> Spline:
+    from recipe_editor.core.filtering import PREDICT_PERIODS, fft_filter
     from recipe_editor.core.fitting import fit_spline
 
+    flt = ingredient.filter
+    assert flt is not None
     n_knots = max(spline.knot_count, 1)
     budget = max(KNOT_BUDGET_FACTOR * n_knots, 2)
     step = 1.0 / SAMPLES_PER_FRAME
@@ -318,8 +361,9 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
             knot_times = np.concatenate([[a], src_times[inside], [a + period]])
             drift = 0.0
         n = max(round(period / step), 4)
+        _check_budget(ingredient, n, period)
         t = a + period * np.arange(n) / n
-        values = _sample(spline, t)
+        values = _sample(spline, t, cache)
         # A repeating loop climbs by ``drift`` each cycle: filter the periodic part, and keep
         # the climb only in a low-pass (it is the slowest motion there is).
         ramp = drift * (t - a) / period
@@ -343,27 +387,128 @@ def _filter_and_fit(spline: Spline, flt: Filter, shifts: list[float], shot: Shot
     # over the shot itself).  Shifts far apart (a target delayed by thousands of frames)
     # would make one window of millions of samples: windows that do not come within a few
     # cutoff periods of each other are filtered apart and joined into one spline.
-    windows = _read_windows(shifts, float(shot.start), float(shot.end), 4 * flt.cutoff_period)
-    pieces = []
-    for lo, hi in windows:
-        n = max(int(np.ceil((hi - lo) / step)), 1)
-        t = np.linspace(lo, hi, n + 1)
-        values = _sample(spline, t)
-        filtered = fft_filter(values, flt.type, flt.cutoff_period, order=flt.order,
-                              periodic=False, dt=(hi - lo) / n)
-        inside = src_times[(src_times > lo) & (src_times < hi)]
-        knot_times = np.concatenate([[lo], inside, [hi]])
-        share = max(budget // len(windows), 2)
-        pieces.append(fit_spline(t, filtered, knot_times,
-                                 max_knots=max(share, len(knot_times))))
-    if len(pieces) == 1:
-        return pieces[0]
-    # Each piece holds between its own first and last knot; between pieces (read by no
-    # target) the joining segments are whatever the end knots make them.
-    first, last = pieces[0], pieces[-1]
-    columns = [np.concatenate([getattr(p.columns, name) for p in pieces])
-               for name in COLUMN_NAMES]
-    return Spline.from_columns(KnotColumns.adopt(*columns), first.pre_extrap, last.post_extrap)
+    reach = PREDICT_PERIODS * flt.cutoff_period
+    windows = _read_windows(shifts, float(shot.start), float(shot.end), 2 * reach)
+    # Where the source is held or a straight line (outside its knots, unless it loops there)
+    # it is not sampled: the filter continues the motion the knots hold past them, for
+    # ``reach``, and the filtered spline then eases over as long again to the filtered line
+    # (0 in a high-pass, the line in a low-pass) and stays on it.  A window the knots do not
+    # reach is that line alone.
+    first = float(src_times[0]) if not spline.pre_extrap.mode.is_loop else -math.inf
+    last = float(src_times[-1]) if not spline.post_extrap.mode.is_loop else math.inf
+    spans = [(lo, hi, max(lo, first), min(hi, last)) for lo, hi in windows]
+    spans = [(lo, hi, a, b) if b - a >= 4 * step else (lo, hi, None, None)
+             for lo, hi, a, b in spans]
+    needed = sum(int(np.ceil((min(hi, b + reach) - max(lo, a - reach)) / step)) + 1
+                 for lo, hi, a, b in spans if a is not None)
+    _check_budget(ingredient, needed, needed * step)
+    share = max(budget // len(spans) - 2, 2)
+    times: list[np.ndarray] = []
+    values: list[np.ndarray] = []
+    slopes: list[np.ndarray] = []
+    for lo, hi, a, b in spans:
+        if a is None:
+            t, v, d = _line(spline, np.array([lo, hi]), flt.type)
+        else:
+            t, v, d = _filtered_piece(spline, flt, (max(lo, a - reach), a, b,
+                                                    min(hi, b + reach)), share, cache)
+            ends = [x for x in (max(lo, t[0] - reach), min(hi, t[-1] + reach))
+                    if not t[0] <= x <= t[-1]]
+            if ends:
+                tl, vl, dl = _line(spline, np.array(ends), flt.type)
+                t, v, d = (np.concatenate([tl[tl < t[0]], t, tl[tl > t[-1]]]),
+                           np.concatenate([vl[tl < t[0]], v, vl[tl > t[-1]]]),
+                           np.concatenate([dl[tl < t[0]], d, dl[tl > t[-1]]]))
+        times.append(t)
+        values.append(v)
+        slopes.append(d)
+    pre = post = Extrapolation(ExtrapMode.HELD)
+    lo, _, a, _ = spans[0]
+    if flt.type == "lowpass" and (a is None or a > lo):
+        pre = _line_extrap(spline.pre_extrap)
+    _, hi, _, b = spans[-1]
+    if flt.type == "lowpass" and (b is None or b < hi):
+        post = _line_extrap(spline.post_extrap)
+    # One spline of every piece, each knot's tangents a third of its neighbouring segments
+    # (the fit's own rule, so every piece is kept as fitted and the joins are smooth).
+    return _curve(np.concatenate(times), np.concatenate(values), np.concatenate(slopes),
+                  pre, post)
+
+
+def _filtered_piece(spline: Spline, flt: Filter, span: tuple[float, float, float, float],
+                    max_knots: int, cache: ApplyCache | None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Knot times, values and slopes of ``F(spline)`` fitted over ``[lo, hi]``, sampled over
+    ``[a, b]`` (inside it) and continued by the filter to the rest."""
+    from recipe_editor.core.filtering import fft_filter
+    from recipe_editor.core.fitting import fit_spline
+
+    lo, a, b, hi = span
+    src_times = spline.times
+    n = max(int(np.ceil((b - a) * SAMPLES_PER_FRAME)), 1)
+    dt = (b - a) / n
+    t = np.linspace(a, b, n + 1)
+    samples = _sample(spline, t, cache)
+    before = int(np.ceil((a - lo) / dt - 1e-9))
+    after = int(np.ceil((hi - b) / dt - 1e-9))
+    # Past its first and last knot the source is held or a straight line: that is what the
+    # filter continues it with, unless a stroke carries on there.
+    ends = (_outside_slope(spline, a, -1.0), _outside_slope(spline, b, 1.0))
+    filtered = fft_filter(samples, flt.type, flt.cutoff_period, order=flt.order, dt=dt,
+                          reach=(before, after), slopes=ends)
+    t = a + dt * np.arange(-before, n + 1 + after)
+    inside = src_times[(src_times > t[0]) & (src_times < t[-1])]
+    # The continuation past the knots moves as the motion it continues: knots as dense there
+    # as the knots beside it (their times mirrored about the end), as the budget allows.
+    room = max(max_knots - inside.size - 2, 0)
+    ahead = src_times[(src_times > a) & (src_times < 2 * a - t[0])][:(room + 1) // 2]
+    behind = src_times[(src_times < b) & (src_times > 2 * b - t[-1])][::-1][:room // 2]
+    knot_times = np.concatenate([[t[0]], 2 * a - ahead, inside, 2 * b - behind, [t[-1]]])
+    fitted = fit_spline(t, filtered, knot_times, max_knots=max(max_knots, len(knot_times)))
+    c = fitted.columns
+    return c.time, c.value, c.post_tan_slope
+
+
+def _outside_slope(spline: Spline, end: float, side: float) -> float | None:
+    """The source's slope just past ``end`` on ``side`` (-1 before, +1 after) when ``end`` is
+    its first or last knot (it is held or a line there), else ``None``."""
+    knot = float(spline.times[0] if side < 0 else spline.times[-1])
+    if end != knot:
+        return None
+    return float(spline.eval_derivative(np.array([knot + side]))[0])
+
+
+def _line(spline: Spline, t: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times, values and slopes of the filtered source at ``t``, where the source is held or a
+    straight line (its extrapolation): a high-pass gives 0, a low-pass the line itself."""
+    if kind == "highpass":
+        return t, np.zeros(t.size), np.zeros(t.size)
+    return (t, np.asarray(spline.eval(t), dtype=float),
+            np.asarray(spline.eval_derivative(t), dtype=float))
+
+
+def _line_extrap(extrap: Extrapolation) -> Extrapolation:
+    """A low-passed source's extrapolation where the source's is held or straight: the same
+    line (its first or last knot carries the slope)."""
+    if extrap.mode in (ExtrapMode.LINEAR, ExtrapMode.SLOPED):
+        return Extrapolation(ExtrapMode.LINEAR)
+    return Extrapolation(ExtrapMode.HELD)
+
+
+def _curve(t: np.ndarray, v: np.ndarray, d: np.ndarray, pre: Extrapolation,
+           post: Extrapolation) -> Spline:
+    """A curve spline through values ``v`` with slopes ``d`` at times ``t``, each tangent a
+    third of its neighbouring segment."""
+    gaps = np.diff(t) / 3.0 if t.size > 1 else np.ones(1) / 3.0
+    before = np.concatenate([gaps[:1], gaps])
+    after = np.concatenate([gaps, gaps[-1:]])
+    n = t.size
+    curve = np.full(n, INTERP_CODES.index(Interp.CURVE), dtype=np.int8)
+    v = np.array(v, dtype=float)
+    d = np.array(d, dtype=float)
+    return Spline.from_columns(KnotColumns.adopt(
+        np.array(t, dtype=float), v, v.copy(), np.zeros(n, dtype=bool), curve, before, d,
+        after, d.copy()), pre, post)
 
 
 def _read_windows(shifts: list[float], start: float, end: float,
@@ -381,13 +526,12 @@ def _read_windows(shifts: list[float], start: float, end: float,
     return merged
 
 
-def _sample(spline: Spline, t: np.ndarray) -> np.ndarray:
+def _sample(spline: Spline, t: np.ndarray, cache: ApplyCache | None = None) -> np.ndarray:
     """``spline.eval(t)`` (a fresh array), re-evaluating only where ``spline`` differs from
     the spline last sampled on the same grid (``core.sampling``)."""
-    return _SAMPLE_CACHE.sample((t.size, float(t[0]), float(t[-1])), spline, t).copy()
-
-
-_SAMPLE_CACHE = SampleCache()
+    if cache is None:
+        return np.asarray(spline.eval(t), dtype=float)
+    return cache.samples.sample((t.size, float(t[0]), float(t[-1])), spline, t).copy()
 
 
 def _close_loop(fitted: Spline, drift: float) -> Spline:
@@ -405,70 +549,18 @@ def _close_loop(fitted: Spline, drift: float) -> Spline:
         c.pre_tan_width, c.pre_tan_slope, c.post_tan_width, c.post_tan_slope), loop, loop)
 
 
-def apply_ingredient(ingredient: Ingredient, source_curve: Avar, shot: Shot) -> dict[str, Spline]:
+def apply_ingredient(ingredient: Ingredient, source_curve: Avar, shot: Shot,
+                     cache: ApplyCache | None = None) -> dict[str, Spline]:
     """Each target avar of ``ingredient`` -> its authored spline, given the source's curve.
 
     The source is filtered and fitted once; every target is then an exact transform of that.
     """
-    base = filtered_source(ingredient, source_curve, shot)
+    base = filtered_source(ingredient, source_curve, shot, cache)
     if not base.knot_count:
         # An empty source reads as 0 everywhere, so each target is its offset.
         return {tgt.avar: constant_spline(tgt.offset, shot.start) for tgt in ingredient.targets}
-    changed: dict[int, list[int] | None] = {}
-    out: dict[str, Spline] = {}
-    for tgt in ingredient.targets:
-        key = (tgt.avar, float(tgt.scale), float(tgt.offset), float(tgt.shift))
-        prev = _TRANSFORM_CACHE.get(key)
-        spline = None
-        if prev is not None and prev[0] is base:
-            spline = prev[1]
-        elif prev is not None:
-            # A source made of Knot objects (an animator's curve, not a filtered one) that
-            # shares most of them with the earlier one: only the knots that moved are redone.
-            where = changed.get(id(prev[0]), ...)
-            if where is ...:
-                where = _changed_knots(prev[0], base)
-                changed[id(prev[0])] = where
-            if where is not None:
-                spline = _patched(prev[1], base, where, *key[1:])
-        if spline is None:
-            spline = transform_spline(base, tgt.scale, tgt.offset, tgt.shift)
-        if len(_TRANSFORM_CACHE) >= 1024:
-            _TRANSFORM_CACHE.clear()
-        _TRANSFORM_CACHE[key] = (base, spline)
-        out[tgt.avar] = spline
-    return out
-
-
-# (target avar, scale, offset, shift) -> (the curve it was transformed from, the result).
-_TRANSFORM_CACHE: dict[tuple[str, float, float, float], tuple[Spline, Spline]] = {}
-
-
-def _changed_knots(old: Spline, new: Spline) -> list[int] | None:
-    """Indices of the knots of ``new`` that are not the very same objects as in ``old``, or
-    ``None`` when patching would not pay (knots not made yet, a different knot count or most
-    knots changed)."""
-    a, b = old._knots, new._knots
-    if a is None or b is None or len(a) != len(b):
-        return None
-    where = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if x is not y]
-    return where if len(where) * 4 <= len(b) else None
-
-
-def _patched(target: Spline, base: Spline, where: list[int], scale: float, offset: float,
-             shift: float) -> Spline:
-    """``target`` (a transform of an earlier ``base``) with the knots at ``where`` redone."""
-    knots = list(target.knots)
-    for i in where:
-        k = base.knots[i]
-        knots[i] = Knot(
-            k.time + shift, k.value * scale + offset,
-            None if k.pre_value is None else k.pre_value * scale + offset, k.next_interp,
-            k.pre_tan_width, k.pre_tan_slope * scale, k.post_tan_width, k.post_tan_slope * scale,
-        )
-    pre = _transform_extrap(base.pre_extrap, scale)
-    post = _transform_extrap(base.post_extrap, scale)
-    return Spline(tuple(knots), pre, post)
+    return {tgt.avar: transform_spline(base, tgt.scale, tgt.offset, tgt.shift)
+            for tgt in ingredient.targets}
 
 
 def filter_group(recipe: Recipe, index: int) -> tuple[int, ...]:
@@ -485,13 +577,28 @@ def filter_group(recipe: Recipe, index: int) -> tuple[int, ...]:
                  if other.source == ing.source and other.filter == ing.filter)
 
 
-def group_ingredient(recipe: Recipe, index: int) -> Ingredient:
-    """Ingredient ``index`` carrying the targets of its whole :func:`filter_group`.
+def filter_groups(recipe: Recipe) -> list[tuple[int, ...]]:
+    """:func:`filter_group` of every ingredient, ``groups[i]`` for ingredient ``i``, found in
+    one pass (a recipe may hold tens of thousands of ingredients)."""
+    members: dict[tuple[str, Filter], list[int]] = {}
+    for i, ing in enumerate(recipe.ingredients):
+        if ing.filter is not None:
+            members.setdefault((ing.source, ing.filter), []).append(i)
+    shared = {key: tuple(v) for key, v in members.items()}
+    return [(i,) if ing.filter is None else shared[(ing.source, ing.filter)]
+            for i, ing in enumerate(recipe.ingredients)]
+
+
+def group_ingredient(recipe: Recipe, index: int,
+                     group: tuple[int, ...] | None = None) -> Ingredient:
+    """Ingredient ``index`` carrying the targets of its whole :func:`filter_group` (``group``,
+    when the caller has it already).
 
     Applying it gives every target of the group from one shared filtered source; for an
     unfiltered ingredient or a group of one it is the ingredient itself.
     """
-    group = filter_group(recipe, index)
+    if group is None:
+        group = filter_group(recipe, index)
     ing = recipe.ingredients[index]
     if len(group) == 1:
         return ing
@@ -518,14 +625,16 @@ def _needed(recipe: Recipe, only: Iterable[int]) -> set[int]:
 
 
 def apply_recipe(
-    recipe: Recipe, shot: Shot, only_ingredients: Iterable[int] | None = None
+    recipe: Recipe, shot: Shot, only_ingredients: Iterable[int] | None = None, *,
+    cache: ApplyCache | None = None,
 ) -> dict[str, Spline]:
     """Every target avar -> its authored spline, ingredients evaluated in dependency order.
 
     A chained ingredient reads the *applied* spline of the target it uses as its source.
     ``only_ingredients`` (indices) limits the result to those ingredients' targets; their
-    upstream ingredients are evaluated as needed but not returned.  Raises :class:`RecipeError`
-    for a cycle, a doubly-targeted avar or a source missing from the shot.
+    upstream ingredients are evaluated as needed but not returned.  ``cache`` keeps filtered
+    sources for the next call (:class:`ApplyCache`).  Raises :class:`RecipeError` for a cycle,
+    a doubly-targeted avar or a source missing from the shot.
     """
     problems = check_recipe(recipe)
     if problems:
@@ -534,6 +643,7 @@ def apply_recipe(
     wanted = set(range(len(recipe.ingredients))) if only_ingredients is None \
         else set(only_ingredients)
     need = _needed(recipe, wanted)
+    groups = filter_groups(recipe)
     applied: dict[str, Spline] = {}
     per_ingredient: dict[int, dict[str, Spline]] = {}
     for i in order:
@@ -543,8 +653,8 @@ def apply_recipe(
         # source, which is ready by then.
         ing = recipe.ingredients[i]
         source = _source_curve(ing, applied, shot.avars)
-        out = apply_ingredient(group_ingredient(recipe, i), source, shot)
-        for j in filter_group(recipe, i):
+        out = apply_ingredient(group_ingredient(recipe, i, groups[i]), source, shot, cache)
+        for j in groups[i]:
             mine = {t.avar: out[t.avar] for t in recipe.ingredients[j].targets}
             per_ingredient[j] = mine
             applied.update(mine)
@@ -565,8 +675,8 @@ def _source_curve(
     raise RecipeError(f"ingredient {ing.name!r}: source avar {ing.source!r} is not in the shot")
 
 
-def applied_shot(recipe: Recipe, shot: Shot) -> Shot:
+def applied_shot(recipe: Recipe, shot: Shot, *, cache: ApplyCache | None = None) -> Shot:
     """``shot`` with every target avar authored (targets missing from the shot are added)."""
     avars = dict(shot.avars)
-    avars.update(apply_recipe(recipe, shot))
+    avars.update(apply_recipe(recipe, shot, cache=cache))
     return replace(shot, avars=avars)

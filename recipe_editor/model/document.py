@@ -147,30 +147,6 @@ def _check_target(tgt: Target) -> None:
         limits.FIT_RMS.check("target fit rms", tgt.fit.rms)
 
 
-def _patched(entry: _Entry, source: Avar, targets: Sequence[Target]) -> dict[Target, Spline]:
-    """Cached unfiltered targets re-transformed only where ``source`` differs from the cached
-    source; empty when that is not a few changed knots (the caller then applies afresh)."""
-    old = entry.source_curve
-    if not (isinstance(old, Spline) and isinstance(source, Spline)):
-        return {}
-    ka, kb = old.knots, source.knots
-    if (len(ka) != len(kb) or not kb or old.pre_extrap != source.pre_extrap
-            or old.post_extrap != source.post_extrap):
-        return {}
-    changed = [j for j, (a, b) in enumerate(zip(ka, kb, strict=True)) if a is not b and a != b]
-    if len(changed) * 4 > len(kb):
-        return {}
-    out: dict[Target, Spline] = {}
-    for t in targets:
-        spline = entry.results.get(t)
-        if spline is None or spline.knot_count != len(kb):
-            continue
-        # The engine's own transform, on the knot columns: a few numpy operations per target,
-        # identical to a full apply.
-        out[t] = _engine.transform_spline(source, t.scale, t.offset, t.shift)
-    return out
-
-
 def _record_base(bases: dict[str, tuple[Spline, float, float, float]], t: Target,
                  base: Spline, upstream: tuple[Spline, float, float, float] | None) -> None:
     """Note that target ``t`` is ``scale * base(time - shift) + offset``; an unfiltered
@@ -303,6 +279,9 @@ class Document:
         recipe_path: str | None = None,
     ) -> None:
         self.events = DocumentEvents()
+        # The engine's reusable work (filtered sources, baked fits, source samples): the
+        # document is its one owner, next to its own cache of applied targets (``_Evaluation``).
+        self._engine_cache = _engine.ApplyCache()
         # Display samples of the shot's own curves, patched beside a dragged knot.
         self._display_samples = SampleCache(
             size=32, full=lambda spline, t: evaluate_many([spline], t)[0])
@@ -678,6 +657,8 @@ class Document:
         state = _State(shot if shot is not None else self.shot,
                        recipe if recipe is not None else self.recipe)
         self._validate(state)
+        # Nothing of the old file's evaluation is worth keeping.
+        self._engine_cache.clear()
         ev = self._evaluate(state, None)
         if self._session is not None:
             self._session._active = False
@@ -840,10 +821,10 @@ class Document:
         """Apply the recipe, reusing every target result whose inputs did not change.
 
         Unfiltered targets are cached one by one (each is an exact knot-for-knot transform
-        of the source, independent of the others); when the source differs from the cached
-        one in a few knots only, just those knots are re-transformed.  A filtered ingredient
-        is cached as a whole, together with its filter group (``engine.filter_group``): their
-        shared filtered source depends on every one of their targets' shifts.
+        of the source, independent of the others).  A filtered ingredient is cached as a
+        whole, together with its filter group (``engine.filter_group``): their shared filtered
+        source depends on every one of their targets' shifts.  What the engine can reuse below
+        that (a filtered source, the samples beside a dragged knot) is in ``_engine_cache``.
         """
         shot, recipe = state.shot, state.recipe
         timing = _timing(shot)
@@ -854,6 +835,8 @@ class Document:
         recomputed: list[str] = []
         fresh_keys: set[tuple] = set()
         ingredients = recipe.ingredients
+        groups = _engine.filter_groups(recipe)
+        engine_cache = self._engine_cache
         for idx in _engine.dependency_order(recipe):
             ing = ingredients[idx]
             source = applied.get(ing.source)
@@ -861,34 +844,28 @@ class Document:
                 source = shot.avars[ing.source]
             # Filtered ingredients on one source with one filter share a filtered source (the
             # engine's filter group): they are cached, and applied, as one.
-            group = ing if ing.filter is None else _engine.group_ingredient(recipe, idx)
+            group = ing if ing.filter is None else _engine.group_ingredient(recipe, idx,
+                                                                           groups[idx])
             key: tuple = (ing.source,) if ing.filter is None else (
                 ing.source, ing.filter, group.targets)
             entry = cache.get(key) or old_cache.get(key)
-            patched = False
             base: Spline | None = None
+            results: dict[Target, Spline] = {}
             if entry is not None and _same_curve(entry.source_curve, source):
                 known = entry.results
                 results = {t: known[t] for t in group.targets if t in known}
                 base = entry.base
-            elif entry is not None and ing.filter is None:
-                results = _patched(entry, source, ing.targets)
-                patched = bool(results)
-                if patched:
-                    base = source  # type: ignore[assignment]  # _patched needs a Spline
-            else:
-                results = {}
             missing = tuple(t for t in group.targets if t not in results)
-            if missing or patched or key in fresh_keys:
+            if missing or key in fresh_keys:
                 recomputed.append(ing.name)
             if missing:
                 sub = group if ing.filter is not None else ing.with_(targets=missing)
-                fresh = _engine.apply_ingredient(sub, source, shot)
+                fresh = _engine.apply_ingredient(sub, source, shot, engine_cache)
                 for t in sub.targets:
                     results[t] = fresh[t.avar]
                 fresh_keys.add(key)
                 # apply_ingredient just filtered (or fitted) this very source: a cache hit.
-                base = _engine.filtered_source(sub, source, shot)
+                base = _engine.filtered_source(sub, source, shot, engine_cache)
             if base is not None and not base.knot_count:
                 base = None  # an empty source: every target is a constant, not a transform
             for t in ing.targets:

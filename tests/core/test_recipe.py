@@ -263,15 +263,12 @@ def test_reapplying_after_a_knot_edit_equals_a_fresh_transform() -> None:
     ingredient = Ingredient("tail", "root.rz", (Target("s1.rz", 1.5, -2.0, 0.75),
                                                 Target("s2.rz", -0.25, 4.0, 3.0)))
     shot = Shot(start=1, end=20, avars={"root.rz": src})
-    first = apply_ingredient(ingredient, src, shot)
     knots = list(src.knots)
     knots[1] = knots[1].with_(value=12.5, post_tan_slope=-1.0)
     moved = src.with_knots(knots)
     second = apply_ingredient(ingredient, moved, shot)
     for tgt in ingredient.targets:
         assert second[tgt.avar] == transform_spline(moved, tgt.scale, tgt.offset, tgt.shift)
-        # Untouched knots are carried over, not rebuilt.
-        assert second[tgt.avar].knots[0] is first[tgt.avar].knots[0]
     # A change of extrapolation alone reaches every target too.
     sloped = moved.with_(post_extrap=Extrapolation(ExtrapMode.SLOPED, 2.0))
     third = apply_ingredient(ingredient, sloped, shot)

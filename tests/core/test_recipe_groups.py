@@ -62,7 +62,6 @@ def test_a_shared_filtered_source_gives_the_targets_of_one_merged_ingredient() -
     recipe = grouped_recipe()
     out = apply_recipe(recipe, shot)
     assert list(out) == ["s1.rz", "s2.rz", "p.rz", "fin.ry", "o.rz"]
-    engine._FILTER_CACHE.clear()
     merged = Ingredient("all", "root.rz", recipe.ingredients[0].targets
                         + recipe.ingredients[2].targets, HIGH)
     separate = apply_ingredient(merged, shot.avars["root.rz"], shot)
@@ -144,8 +143,8 @@ def test_sampling_after_a_knot_move_is_a_full_evaluation(moves, post) -> None:
     same numbers as evaluating everything."""
     source = swim_source().with_(post_extrap=Extrapolation(post))
     t = np.linspace(-20.0, 230.0, 4001)
-    engine._SAMPLE_CACHE.clear()
-    np.testing.assert_array_equal(engine._sample(source, t), source.eval(t))
+    cache = engine.ApplyCache()
+    np.testing.assert_array_equal(engine._sample(source, t, cache), source.eval(t))
     for i, dt, dv, what in moves:
         knots = list(source.knots)
         k = knots[i]
@@ -161,21 +160,21 @@ def test_sampling_after_a_knot_move_is_a_full_evaluation(moves, post) -> None:
             k = k.with_(pre_tan_width=abs(dv), post_tan_width=abs(dv) / 3)
         knots[i] = k
         source = source.with_knots(knots)
-        np.testing.assert_array_equal(engine._sample(source, t), source.eval(t))
+        np.testing.assert_array_equal(engine._sample(source, t, cache), source.eval(t))
 
 
 def test_a_middle_knot_move_evaluates_only_the_samples_beside_it(monkeypatch) -> None:
     source = swim_source()
     t = np.linspace(-20.0, 230.0, 4001)
-    engine._SAMPLE_CACHE.clear()
-    engine._sample(source, t)
+    cache = engine.ApplyCache()
+    engine._sample(source, t, cache)
     sizes: list[int] = []
     real = Spline.eval
     monkeypatch.setattr(Spline, "eval", lambda self, x: sizes.append(np.size(x)) or real(self, x))
     knots = list(source.knots)
     knots[20] = knots[20].with_(value=knots[20].value + 3.0)
     moved = source.with_knots(knots)
-    np.testing.assert_array_equal(engine._sample(moved, t), real(moved, t))
+    np.testing.assert_array_equal(engine._sample(moved, t, cache), real(moved, t))
     # Two 4-frame segments of a 250-frame grid.
     assert sizes[0] < t.size // 20
 
@@ -192,8 +191,6 @@ def test_a_far_delayed_target_is_filtered_over_its_own_window(monkeypatch) -> No
     real = filtering.fft_filter
     monkeypatch.setattr(filtering, "fft_filter",
                         lambda values, *a, **k: sizes.append(len(values)) or real(values, *a, **k))
-    for cache in (engine._SAMPLE_CACHE, engine._FILTER_CACHE):
-        cache.clear()
     alone = apply_ingredient(Ingredient("tail", "root.rz", near, HIGH), shot.avars["root.rz"],
                              shot)
     both = apply_ingredient(Ingredient("tail", "root.rz", (*near, far), HIGH),

@@ -101,9 +101,9 @@ def calls(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, tuple[str, ...]]]:
     seen: list[tuple[str, tuple[str, ...]]] = []
     real = engine.apply_ingredient
 
-    def counting(ingredient, source_curve, shot):
+    def counting(ingredient, *args):
         seen.append((ingredient.name, tuple(t.avar for t in ingredient.targets)))
-        return real(ingredient, source_curve, shot)
+        return real(ingredient, *args)
 
     monkeypatch.setattr(engine, "apply_ingredient", counting)
     return seen
@@ -170,8 +170,8 @@ def test_move_knot_recomputes_its_chain_only(doc: Document, calls) -> None:
     assert ev.ingredients == ("tail", "tip")
     assert ev.phase is None and ev.elapsed_ms >= 0.0
     assert doc.last_eval_ms == ev.elapsed_ms
-    # Few knots changed in an unfiltered chain: re-transformed in place, no full apply.
-    assert calls == []
+    # The moved source's chain is applied again, and nothing else.
+    assert calls == [("tail", ("spine1.rz", "spine2.rz")), ("tip", ("tail.rz",))]
     assert_consistent(doc)
 
 

@@ -132,8 +132,9 @@ def test_dragging_a_filtered_source(doc: Document) -> None:
     assert_consistent(doc)
 
 
-def test_an_unfiltered_drag_only_retransforms_the_moved_knot(monkeypatch) -> None:
-    """A long chain: the fast path patches one knot per target and matches a full apply."""
+def test_an_unfiltered_drag_reapplies_its_chain_and_matches_a_full_apply(monkeypatch) -> None:
+    """A long chain: each drag step transforms every target of the chain from the moved source
+    (numpy on the knot columns) and gives what a full apply gives."""
     source = swing(300, 4.0)
     shot = Shot(start=1.0, end=1200.0, avars={"root.rz": source})
     targets = tuple(Target(f"j{i}.rz", 1.0 + 0.05 * i, 0.1 * i, 0.5 * i) for i in range(20))
@@ -143,12 +144,12 @@ def test_an_unfiltered_drag_only_retransforms_the_moved_knot(monkeypatch) -> Non
     calls: list[str] = []
     real = engine.apply_ingredient
     monkeypatch.setattr(engine, "apply_ingredient",
-                        lambda ing, src, s: calls.append(ing.name) or real(ing, src, s))
+                        lambda ing, *a: calls.append(ing.name) or real(ing, *a))
     drag = d.begin_knot_drag("root.rz", 150)
     for x in range(5):
         calls.clear()
         drag.propose(601.0 + 0.3 * x, 7.0 - x)
-        assert calls == []
+        assert calls == ["body", "next"]
         assert_consistent(d)
     drag.finish()
     d.undo()

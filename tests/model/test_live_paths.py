@@ -14,9 +14,6 @@ from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT
 
 def fresh_apply(doc: Document) -> dict:
     """Every target as a cold engine computes it (no cache of any earlier edit)."""
-    for cache in (engine._SAMPLE_CACHE, engine._FILTER_CACHE, engine._TRANSFORM_CACHE,
-                  engine._BAKED_CACHE):
-        cache.clear()
     return engine.apply_recipe(doc.recipe, doc.shot)
 
 
