@@ -15,13 +15,10 @@ import sys
 import numpy as np
 
 from recipe_editor.cli._common import fail_with_problems, split_names, usage_error
+from recipe_editor.core.limits import MAX_SAMPLE_VALUES
 from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.shots import load_shot
-
-#: More frames than this in one call is refused as a usage error (memory, not taste).
-MAX_FRAMES = 10_000_000
-
 
 class FramesError(ValueError):
     """A ``--frames`` value that does not parse or describes no frames."""
@@ -48,13 +45,15 @@ def parse_frames(text: str) -> np.ndarray:
     span = (end - start) / step
     if not math.isfinite(span):
         span = end / step - start / step
-    if not math.isfinite(span) or span >= MAX_FRAMES:
+    if not math.isfinite(span) or span >= MAX_SAMPLE_VALUES:
         shown = f"{span + 1:.3g}" if math.isfinite(span) else "more than 1e308"
-        raise FramesError(f"--frames {text!r}: {shown} frames is over the {MAX_FRAMES} limit")
+        raise FramesError(f"--frames {text!r}: {shown} frames is over the limit of "
+                          f"{MAX_SAMPLE_VALUES:,} values")
     # The small slack keeps END itself when (END-START)/STEP lands a hair under an integer.
     count = math.floor(span + 1e-9) + 1
-    if count > MAX_FRAMES:
-        raise FramesError(f"--frames {text!r}: {count} frames is over the {MAX_FRAMES} limit")
+    if count > MAX_SAMPLE_VALUES:
+        raise FramesError(f"--frames {text!r}: {count:,} frames is over the limit of "
+                          f"{MAX_SAMPLE_VALUES:,} values")
     times = start + step * np.arange(count, dtype=float)
     if abs(times[-1] - end) <= 1e-9 * max(1.0, abs(end)):
         times[-1] = end
@@ -70,6 +69,11 @@ def run(args: argparse.Namespace) -> int:
     names = split_names(args.avars)
     if not names:
         return usage_error("sample", "--avars names no avar")
+    # What costs memory is every value printed: frames times avars.
+    if times.size * len(names) > MAX_SAMPLE_VALUES:
+        return usage_error("sample", f"--frames {args.frames!r} with {len(names)} avars is "
+                           f"{times.size * len(names):,} values, over the limit of "
+                           f"{MAX_SAMPLE_VALUES:,}")
     shot = load_shot(args.shot, clip=args.clip)
     missing = [n for n in names if n not in shot.avars]
     if missing:

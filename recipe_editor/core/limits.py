@@ -106,6 +106,9 @@ MAX_DEPTH = 100
 
 # ------------------------------------------------------------------ engine budgets
 
-#: Most samples one filtered source may take (4 a frame: 1,000,000 frames).  Parts of a
-#: shot where the source is held or a straight line take none.
-MAX_FILTER_SAMPLES = 4_000_000
+#: Most samples one filtered source may take (4 a frame: 250,000 frames of knots; about 6 s
+#: and 0.5 GB on a shared 2-core machine).  Parts of a shot where the source is held or a
+#: straight line take none.
+MAX_FILTER_SAMPLES = 1_000_000
+#: Most values (frames times avars) one ``recipe-editor sample`` prints.
+MAX_SAMPLE_VALUES = 2_000_000

@@ -149,3 +149,22 @@ def test_through_a_real_subprocess(shot_json: Path) -> None:
                           "--frames", "1:0"], capture_output=True, text=True, timeout=120,
                          check=False)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_the_limit_counts_values_not_frames(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """Six avars over a third of the value limit in frames is over it: what costs memory is
+    every value printed."""
+    from recipe_editor.core.limits import MAX_SAMPLE_VALUES
+
+    knots = [{"time": 1.0, "value": 0.0}, {"time": 10.0, "value": 5.0}]
+    doc = {"format": "animation-shot", "version": 1, "fps": 24, "frame_range": [1, 10],
+           "avars": [{"name": f"j{i}.rz", "spline": {"knots": knots}} for i in range(6)]}
+    path = tmp_path / "six.json"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    frames = MAX_SAMPLE_VALUES // 6 + 1
+    avars = ",".join(f"j{i}.rz" for i in range(6))
+    assert main(["sample", str(path), "--avars", avars, f"--frames=1:{frames}"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.splitlines()) == 1
+    assert f"{frames * 6:,} values, over the limit of {MAX_SAMPLE_VALUES:,}" in err
