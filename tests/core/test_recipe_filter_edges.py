@@ -16,7 +16,7 @@ from recipe_editor.core.filtering import fft_filter
 from recipe_editor.core.recipe import apply_ingredient, filtered_source
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import Interp, Knot, Spline
+from recipe_editor.core.ts import Interp, Knot, Spline
 
 AMP = 20.0
 TARGETS = (Target("a.rz", 1.0, 0.0, 0.0), Target("b.rz", 1.3, 5.0, 2.5),

@@ -10,7 +10,7 @@ from recipe_editor.core import filtering, limits
 from recipe_editor.core.recipe import RecipeError, apply_ingredient, apply_recipe
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.spline import ExtrapMode, Extrapolation, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Knot, Spline
 
 HIGH = Filter("highpass", 24.0)
 
