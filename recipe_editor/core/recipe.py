@@ -413,7 +413,7 @@ def _filter_and_fit(ingredient: Ingredient, spline: Spline, shifts: list[float],
             t, v, d = _filtered_piece(spline, flt, (max(lo, a - reach), a, b,
                                                     min(hi, b + reach)), share, cache)
             ends = [x for x in (max(lo, t[0] - reach), min(hi, t[-1] + reach))
-                    if not t[0] <= x <= t[-1]]
+                    if x < t[0] - step or x > t[-1] + step]
             if ends:
                 tl, vl, dl = _line(spline, np.array(ends), flt.type)
                 t, v, d = (np.concatenate([tl[tl < t[0]], t, tl[tl > t[-1]]]),
@@ -499,6 +499,10 @@ def _curve(t: np.ndarray, v: np.ndarray, d: np.ndarray, pre: Extrapolation,
            post: Extrapolation) -> Spline:
     """A curve spline through values ``v`` with slopes ``d`` at times ``t``, each tangent a
     third of its neighbouring segment."""
+    # Pieces may meet within rounding of each other; a shift added later must not make two
+    # knots one.
+    keep = np.concatenate([[True], np.diff(t) > 1e-9 * np.maximum(1.0, np.abs(t[1:]))])
+    t, v, d = t[keep], v[keep], d[keep]
     gaps = np.diff(t) / 3.0 if t.size > 1 else np.ones(1) / 3.0
     before = np.concatenate([gaps[:1], gaps])
     after = np.concatenate([gaps, gaps[-1:]])
