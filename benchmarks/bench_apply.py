@@ -1,4 +1,4 @@
-"""Edit-to-evaluated latency of the live document.
+"""Edit-to-evaluated latency of the live document, against an OpenUSD Ts resample.
 
 Measures the time from calling a drag's ``propose`` (a source knot moved by the
 mouse) to the document's ``"evaluated"`` event having been emitted, i.e. every
@@ -6,6 +6,13 @@ target spline of the affected chain authored.  Sampling for display is the
 views' business and is not included; ``*_sample_all_targets_ms`` says what
 evaluating every target on every frame afterwards costs, for context, and
 ``*_edit_cpu_ms_median`` the CPU time of an edit (the machine may be shared).
+
+Absolute times differ between machines, so each case also measures, in the same run, an
+OpenUSD Ts resample of the same targets: every target spline (converted to a
+``pxr.Ts.Spline`` beforehand) evaluated at every frame of the shot with ``Ts.Spline.Eval``
+(``*_ts_resample_ms``, and ``*_ts_resample_cpu_ms``).  Every figure is printed again as
+a ratio to it, ``*_vs_ts_resample`` (wall-clock figures over the wall-clock resample, CPU
+over CPU): 0.1 means the edit costs a tenth of resampling its targets with Ts.
 
 Cases: (1) the bundled fish (``example_shots/fish_swim_turns.json`` with
 ``resources/recipes/fish_swim.json``); (2) 100 targets x 2,000 frames, no filter;
@@ -103,6 +110,27 @@ def measure(doc: Document, avar: str, repeats: int) -> tuple[list[float], list[f
     return out, cpu, materialise
 
 
+def ts_resample(doc: Document, repeats: int = 5) -> tuple[float, float]:
+    """Median wall-clock and CPU milliseconds of evaluating every target of ``doc`` at every
+    frame of its shot with OpenUSD Ts (the splines converted beforehand, not timed)."""
+    from recipe_editor.io.ts_convert import to_ts
+
+    frames = doc.shot.frames().tolist()
+    splines = [to_ts(doc.curve(avar)) for avar in doc.target_avars()]
+    wall: list[float] = []
+    cpu: list[float] = []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        t0 = time.perf_counter()
+        for spline in splines:
+            ev = spline.Eval
+            for f in frames:
+                ev(f)
+        wall.append((time.perf_counter() - t0) * 1e3)
+        cpu.append((time.process_time() - c0) * 1e3)
+    return statistics.median(wall), statistics.median(cpu)
+
+
 def p95(values: list[float]) -> float:
     return float(np.percentile(values, 95))
 
@@ -116,10 +144,17 @@ def main(argv: list[str] | None = None) -> int:
     for name, build in cases:
         doc, avar = build()
         lat, cpu, mat = measure(doc, avar, args.repeats)
-        print(f"{name}_edit_ms_median: {statistics.median(lat):.3f}")
-        print(f"{name}_edit_ms_p95: {p95(lat):.3f}")
-        print(f"{name}_edit_cpu_ms_median: {statistics.median(cpu):.3f}")
-        print(f"{name}_sample_all_targets_ms: {mat:.3f}")
+        base_wall, base_cpu = ts_resample(doc)
+        figures = [("edit_ms_median", statistics.median(lat), base_wall),
+                   ("edit_ms_p95", p95(lat), base_wall),
+                   ("edit_cpu_ms_median", statistics.median(cpu), base_cpu),
+                   ("sample_all_targets_ms", mat, base_wall)]
+        for figure, value, _ in figures:
+            print(f"{name}_{figure}: {value:.3f}")
+        print(f"{name}_ts_resample_ms: {base_wall:.3f}")
+        print(f"{name}_ts_resample_cpu_ms: {base_cpu:.3f}")
+        for figure, value, base in figures:
+            print(f"{name}_{figure}_vs_ts_resample: {value / base:.4f}")
     print(f"load_average_1min: {os.getloadavg()[0]:.2f}")
     return 0
 

@@ -2,10 +2,15 @@
 
 The source is a turning, swimming fish root (``root.rz``), keyed with exact tangents
 either sparsely (2 knots per 24-frame stroke) or densely (a knot every 3 frames).
-Prints, per case, best-of-runs CPU milliseconds of ``apply_ingredient`` with no
-filter after one knot is dragged (unchanged knots are reused) and after every knot
-changed, and with a high-pass after a drag, split into filter-and-fit (once per
+Prints, per case, best-of-runs CPU milliseconds of ``apply_ingredient`` (with the
+``ApplyCache`` a live document keeps) with no filter after one knot is dragged and after
+every knot changed, and with a high-pass after a drag, split into filter-and-fit (once per
 ingredient) and the per-target transforms; and the knot counts.
+
+Each case also measures, in the same run, an OpenUSD Ts resample of the same 100 targets
+(every target spline, converted to a ``pxr.Ts.Spline`` beforehand, evaluated at every frame
+with ``Ts.Spline.Eval``: ``*_ts_resample_ms``, CPU, median of 5), and prints every figure
+again as a ratio to it (``*_vs_ts_resample``).  ``name: value`` lines.
 
     .venv/bin/python benchmarks/bench_recipe.py
 """
@@ -13,11 +18,12 @@ ingredient) and the per-target transforms; and the knot counts.
 from __future__ import annotations
 
 import os
+import statistics
 import time
 
 import numpy as np
 
-from recipe_editor.core.recipe import apply_ingredient, filtered_source
+from recipe_editor.core.recipe import ApplyCache, apply_ingredient, filtered_source
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
 from recipe_editor.core.shot import Shot
 from recipe_editor.core.ts import Interp, Knot, Spline
@@ -64,6 +70,23 @@ def best_ms(fn, source: Spline, edit) -> float:
     return min(times)
 
 
+def ts_resample_ms(targets: dict[str, Spline], frames: np.ndarray) -> float:
+    """Median CPU milliseconds of evaluating every target at every frame with OpenUSD Ts."""
+    from recipe_editor.io.ts_convert import to_ts
+
+    splines = [to_ts(s) for s in targets.values()]
+    grid = frames.tolist()
+    times = []
+    for _ in range(5):
+        t0 = time.thread_time()
+        for spline in splines:
+            ev = spline.Eval
+            for f in grid:
+                ev(f)
+        times.append((time.thread_time() - t0) * 1e3)
+    return statistics.median(times)
+
+
 def main() -> None:
     targets = tuple(Target(f"seg{i:03d}.rz", 1.0 + 0.01 * i, 0.5 * i, 0.1 * i)
                     for i in range(N_TARGETS))
@@ -72,28 +95,40 @@ def main() -> None:
         shot = Shot(start=START, end=END, avars={"root.rz": source})
         plain = Ingredient("tail", "root.rz", targets)
         high = plain.with_(filter=Filter("highpass", 96.0))
-        out = apply_ingredient(high, source, shot)  # warms imports
-        def plain_fn(s: Spline, i: Ingredient = plain, h: Shot = shot) -> object:
-            return apply_ingredient(i, s, h)
+        cache = ApplyCache()
+        out = apply_ingredient(high, source, shot, cache)  # warms imports
 
-        def high_fn(s: Spline, i: Ingredient = high, h: Shot = shot) -> object:
-            return apply_ingredient(i, s, h)
+        def plain_fn(s: Spline, i: Ingredient = plain, h: Shot = shot,
+                     c: ApplyCache = cache) -> object:
+            return apply_ingredient(i, s, h, c)
 
-        def fit_fn(s: Spline, i: Ingredient = high, h: Shot = shot) -> object:
-            return filtered_source(i, s, h)
+        def high_fn(s: Spline, i: Ingredient = high, h: Shot = shot,
+                    c: ApplyCache = cache) -> object:
+            return apply_ingredient(i, s, h, c)
+
+        def fit_fn(s: Spline, i: Ingredient = high, h: Shot = shot,
+                   c: ApplyCache = cache) -> object:
+            return filtered_source(i, s, h, c)
 
         plain_fn(source)
         ms_drag = best_ms(plain_fn, source, dragged)
         ms_plain = best_ms(plain_fn, source, rebuilt)
         ms_high = best_ms(high_fn, source, dragged)
         ms_fit = best_ms(fit_fn, source, dragged)
-        print(f"{label}: source_knots={len(source.knots)} targets={N_TARGETS} "
-              f"frames={int(END - START + 1)} filtered_target_knots="
-              f"{max(len(s.knots) for s in out.values())}")
-        print(f"  no_filter_drag_ms={ms_drag:.2f}  no_filter_whole_curve_ms={ms_plain:.2f}")
-        print(f"  highpass_drag_ms={ms_high:.2f} (filter_and_fit_ms={ms_fit:.2f}, "
-              f"transforms_ms={ms_high - ms_fit:.2f})")
-    print(f"load_average_1min={os.getloadavg()[0]:.2f}")
+        base = ts_resample_ms(out, shot.frames())
+        print(f"{label}_source_knots: {len(source.knots)}")
+        print(f"{label}_targets: {N_TARGETS}")
+        print(f"{label}_frames: {int(END - START + 1)}")
+        print(f"{label}_filtered_target_knots: {max(len(s.knots) for s in out.values())}")
+        figures = [("no_filter_drag_ms", ms_drag), ("no_filter_whole_curve_ms", ms_plain),
+                   ("highpass_drag_ms", ms_high), ("filter_and_fit_ms", ms_fit),
+                   ("transforms_ms", ms_high - ms_fit)]
+        for name, value in figures:
+            print(f"{label}_{name}: {value:.2f}")
+        print(f"{label}_ts_resample_ms: {base:.2f}")
+        for name, value in figures:
+            print(f"{label}_{name}_vs_ts_resample: {value / base:.4f}")
+    print(f"load_average_1min: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -140,9 +140,27 @@ def read_json(path: str | os.PathLike[str], *, max_bytes: int) -> Any:
     if depth > MAX_DEPTH:
         raise LoadError(Problem(
             file, "", f"nested {depth} levels deep; the limit is {MAX_DEPTH}"))
+    flagged: list[object] = []
+
+    def constant(token: str) -> _NonFinite:
+        flagged.append(token)
+        return _NonFinite(token)
+
+    def pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
+        d = _object(items)
+        if type(d) is _DuplicateKeys:
+            flagged.append(d)
+        return d
+
+    def integer(digits: str) -> int | _TooLarge:
+        v = _parse_int(digits)
+        if type(v) is _TooLarge:
+            flagged.append(v)
+        return v
+
     try:
-        obj = json.loads(text, object_pairs_hook=_object, parse_constant=_NonFinite,
-                         parse_int=_parse_int)
+        obj = json.loads(text, object_pairs_hook=pairs, parse_constant=constant,
+                         parse_int=integer)
     except json.JSONDecodeError as exc:
         if exc.pos >= len(text.rstrip()) or exc.msg.startswith("Unterminated string"):
             msg = f"truncated: the JSON ends before it is complete (line {exc.lineno})"
@@ -151,7 +169,11 @@ def read_json(path: str | os.PathLike[str], *, max_bytes: int) -> Any:
         raise LoadError(Problem(file, "", msg)) from None
     except RecursionError:  # pragma: no cover - the depth scan above rules this out
         raise LoadError(Problem(file, "", "nested too deeply")) from None
-    problems = list(_strictness_problems(obj, file))
+    # The walk that finds each bad number and duplicate key with its path costs seconds on a
+    # big shot: it runs only when the parser met one, or a number literal that could
+    # overflow a double (one with 100 digits, or a 3-digit exponent).
+    problems = (list(_strictness_problems(obj, file)) if flagged or _HUGE_NUMBER.search(data)
+                else [])
     if _SURROGATE_ESCAPE.search(text):
         problems.extend(surrogate_problems(obj, file))
     if problems:
@@ -191,6 +213,9 @@ def _surrogate_message(text: str) -> str:
     assert m is not None
     return (f"holds a lone surrogate \\u{ord(m.group()):04x} (half of a UTF-16 pair): not "
             "a character, so the text could never be written as UTF-8")
+
+
+_HUGE_NUMBER = re.compile(rb"\d{100}|[eE][+-]?\d{3}")
 
 
 def _strictness_problems(obj: Any, file: str) -> Iterator[Problem]:
@@ -466,19 +491,69 @@ def _is_scalar(value: Any) -> bool:
     return not isinstance(value, dict | list | tuple)
 
 
+_CONTAINERS = (dict, list, tuple)
+
+
 def _is_flat(value: Any) -> bool:
     """One-line values: scalars, lists of scalars, objects of scalars or objects of scalars."""
-    if _is_scalar(value):
+    if not isinstance(value, _CONTAINERS):
         return True
     if isinstance(value, list | tuple):
-        return all(type(v) is float for v in value) or all(_is_scalar(v) for v in value)
-    return all(_is_scalar(v) or (isinstance(v, dict) and all(_is_scalar(w) for w in v.values()))
-               for v in value.values())
+        return all(type(v) is float for v in value) or not any(
+            isinstance(v, _CONTAINERS) for v in value)
+    for v in value.values():
+        if isinstance(v, dict):
+            for w in v.values():
+                if isinstance(w, _CONTAINERS):
+                    return False
+        elif isinstance(v, list | tuple):
+            return False
+    return True
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON")
+
+
+#: ``_inline`` of plain values in one call of the C encoder: the same text (floats as repr,
+#: strings as ``_encode_string``, ``", "`` and ``": "`` between items), for the millions of
+#: knots of a big shot.
+_encode_inline = json.JSONEncoder(ensure_ascii=False, allow_nan=False, separators=(", ", ": "),
+                                  default=_plain).encode
+
+
+#: ``-0.0`` not followed by a digit: a negative zero as the C encoder writes it (or text
+#: in a string that looks like one, which the slow path then writes).
+_NEGATIVE_ZERO = re.compile(r"-0\.0(?![0-9])")
+
+
+def _str_keys(value: Any) -> bool:
+    """True when every object in ``value`` (a flat value) has only string keys."""
+    if type(value) is not dict:
+        return True
+    for k, v in value.items():
+        if type(k) is not str:
+            return False
+        if type(v) is dict:
+            for k2 in v:
+                if type(k2) is not str:
+                    return False
+    return True
 
 
 def _inline(value: Any) -> str:
     if _is_scalar(value):
         return _scalar(value)
+    if _str_keys(value):
+        try:
+            text = _encode_inline(value)
+        except (TypeError, ValueError):
+            text = None  # the slow path below says what could not be written
+        # The C encoder writes a negative zero as -0.0; the slow path writes 0.0.
+        if text is not None and ("-0.0" not in text or not _NEGATIVE_ZERO.search(text)):
+            return text
     if isinstance(value, list | tuple):
         if value and all(type(v) is float for v in value):
             if not all(math.isfinite(v) for v in value):

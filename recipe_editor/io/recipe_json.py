@@ -17,6 +17,16 @@ import os
 from collections.abc import Callable
 from typing import Any
 
+from recipe_editor.core.limits import (
+    CUTOFF_PERIOD,
+    FILTER_ORDER,
+    FIT_R2,
+    FIT_RMS,
+    OFFSET,
+    SCALE,
+    SHIFT,
+    valid_avar_name,
+)
 from recipe_editor.core.recipe_types import Filter, Fit, Ingredient, Recipe, Target
 from recipe_editor.io.atomic import atomic_write_text
 from recipe_editor.io.errors import LoadError, Problem
@@ -26,6 +36,7 @@ from recipe_editor.io.jsonload import (
     format_json,
     read_json,
     schema_problems,
+    sort_problems,
 )
 
 FORMAT = "animation-recipe"
@@ -46,9 +57,10 @@ def load_recipe(path: str | os.PathLike[str]) -> Recipe:
 def recipe_from_json(obj: Any, file: str) -> Recipe:
     """Build a :class:`Recipe` from parsed JSON, or raise :class:`LoadError` naming ``file``."""
     obj = check_format_version(obj, file, fmt=FORMAT, current=VERSION, upgrades=UPGRADES)
-    problems = schema_problems(obj, SCHEMA, file)
+    view, problems = _schema_view(obj, file)
+    problems += schema_problems(view, SCHEMA, file)
     if problems:
-        raise LoadError(problems)
+        raise LoadError(sort_problems(problems, obj))
     recipe = Recipe(
         name=obj["name"],
         ingredients=tuple(_ingredient(i) for i in obj["ingredients"]),
@@ -62,6 +74,63 @@ def recipe_from_json(obj: Any, file: str) -> Recipe:
     if semantic:
         raise LoadError(semantic)
     return recipe
+
+
+_TARGET_KEYS = frozenset(("avar", "scale", "offset", "shift", "fit"))
+_INGREDIENT_KEYS = frozenset(("name", "source", "filter", "targets"))
+_FILTER_KEYS = frozenset(("type", "cutoff_period", "order"))
+
+
+def _number_in(v: Any, allowed: Any) -> bool:
+    return (type(v) is float or type(v) is int) and v in allowed
+
+
+def _target_ok(t: Any) -> bool:
+    """True only for targets the schema accepts (it may doubt some it accepts)."""
+    if not (type(t) is dict and t.keys() <= _TARGET_KEYS and valid_avar_name(t.get("avar"))):
+        return False
+    for key, allowed in (("scale", SCALE), ("offset", OFFSET), ("shift", SHIFT)):
+        if key in t and not _number_in(t[key], allowed):
+            return False
+    fit = t.get("fit")
+    return "fit" not in t or (
+        type(fit) is dict and fit.keys() == {"r2", "rms"} and _number_in(fit["r2"], FIT_R2)
+        and _number_in(fit["rms"], FIT_RMS))
+
+
+def _ingredient_ok(i: Any) -> bool:
+    """True only for ingredients (their targets emptied) the schema accepts."""
+    if not (type(i) is dict and i.keys() <= _INGREDIENT_KEYS and i.get("targets") == []
+            and type(i.get("name")) is str and i["name"] and valid_avar_name(i.get("source"))):
+        return False
+    f = i.get("filter")
+    return f is None or (
+        type(f) is dict and f.keys() <= _FILTER_KEYS and f.get("type") in ("highpass", "lowpass")
+        and _number_in(f.get("cutoff_period"), CUTOFF_PERIOD)
+        and (f.get("order") is None or _number_in(f["order"], FILTER_ORDER)))
+
+
+def _schema_view(obj: dict[str, Any], file: str) -> tuple[dict[str, Any], list[Problem]]:
+    """``obj`` for the schema, and the problems of what it leaves out: each ingredient (its
+    targets emptied) and each target is checked by the schema only when a quick check doubts
+    it (a recipe may hold tens of thousands of targets; jsonschema needs about a millisecond
+    for each)."""
+    ingredients = obj.get("ingredients")
+    if not isinstance(ingredients, list):
+        return obj, []
+    problems: list[Problem] = []
+    for i, ing in enumerate(ingredients):
+        targets = ing.get("targets") if isinstance(ing, dict) else None
+        if isinstance(targets, list):
+            for k, t in enumerate(targets):
+                if not _target_ok(t):
+                    problems += schema_problems(t, SCHEMA, file, definition="target",
+                                                prefix=("ingredients", i, "targets", k))
+            ing = {**ing, "targets": []}
+        if not _ingredient_ok(ing):
+            problems += schema_problems(ing, SCHEMA, file, definition="ingredient",
+                                        prefix=("ingredients", i))
+    return {**obj, "ingredients": []}, problems
 
 
 def _ingredient(obj: dict[str, Any]) -> Ingredient:

@@ -10,16 +10,22 @@ unchanged loaded file is reproduced byte for byte.
 
 from __future__ import annotations
 
-import itertools
 import os
 from collections.abc import Callable
 from typing import Any, TypeGuard
 
 import numpy as np
 
-from recipe_editor.core.limits import TANGENT_WIDTH, TIME, VALUE
+from recipe_editor.core.limits import TANGENT_WIDTH, TIME, VALUE, valid_avar_name
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import (
+    INTERP_CODES,
+    ExtrapMode,
+    Extrapolation,
+    Interp,
+    KnotColumns,
+    Spline,
+)
 from recipe_editor.io.atomic import atomic_write_bytes
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.jsonload import (
@@ -51,12 +57,7 @@ def load_shot_json(path: str | os.PathLike[str]) -> Shot:
 
 def shot_from_json(obj: Any, file: str) -> Shot:
     """Build a :class:`Shot` from parsed JSON, or raise :class:`LoadError` naming ``file``."""
-    obj = check_format_version(obj, file, fmt=FORMAT, current=VERSION, upgrades=UPGRADES)
-    view, problems = _schema_view(obj, file)
-    problems += schema_problems(view, SCHEMA, file)
-    problems += _rule_problems(obj, file)
-    if problems:
-        raise LoadError(sort_problems(problems, obj))
+    obj = _checked(obj, file)
     start, end = obj["frame_range"]
     avars: dict[str, Spline | BakedAvar] = {}
     for a in obj["avars"]:
@@ -71,6 +72,18 @@ def shot_from_json(obj: Any, file: str) -> Shot:
         metadata=obj.get("metadata", {}),
         name=obj.get("name", ""),
     )
+
+
+def _checked(obj: Any, file: str) -> dict[str, Any]:
+    """``obj`` (upgraded to the current version) if it is a valid shot document, else
+    :class:`LoadError` with every problem in it."""
+    obj = check_format_version(obj, file, fmt=FORMAT, current=VERSION, upgrades=UPGRADES)
+    view, problems = _schema_view(obj, file)
+    problems += schema_problems(view, SCHEMA, file)
+    problems += _rule_problems(obj, file)
+    if problems:
+        raise LoadError(sort_problems(problems, obj))
+    return obj
 
 
 def _number_list_problems(values: list[Any], defname: str, where: list[str | int],
@@ -143,8 +156,36 @@ def _knot_problems(knots: list[Any], where: tuple[str | int, ...], file: str) ->
     return out
 
 
+_EXTRAP_KEYS = frozenset(("mode", "slope"))
+_EXTRAP_MODES = frozenset(m.value for m in ExtrapMode)
+_SPLINE_KEYS = frozenset(("pre_extrapolation", "post_extrapolation", "knots"))
+
+
+def _extrap_ok(e: Any) -> bool:
+    return (type(e) is dict and e.keys() <= _EXTRAP_KEYS and type(e.get("mode")) is str
+            and e["mode"] in _EXTRAP_MODES
+            and ("slope" not in e or (e["mode"] == "sloped"
+                                      and _in(e["slope"], VALUE.low, VALUE.high))))
+
+
+def _avar_ok(a: dict[str, Any]) -> bool:
+    """True only for avar entries (knot and sample lists emptied) the schema accepts."""
+    if not valid_avar_name(a.get("name")):
+        return False
+    if a.keys() == {"name", "spline"}:
+        sp = a["spline"]
+        return (type(sp) is dict and sp.keys() <= _SPLINE_KEYS and sp.get("knots") == []
+                and ("pre_extrapolation" not in sp or _extrap_ok(sp["pre_extrapolation"]))
+                and ("post_extrapolation" not in sp or _extrap_ok(sp["post_extrapolation"])))
+    return (a.keys() == {"name", "baked"} and type(a["baked"]) is dict
+            and a["baked"] == {"times": [], "values": []})
+
+
 def _schema_view(obj: dict[str, Any], file: str) -> tuple[dict[str, Any], list[Problem]]:
-    """``obj`` with knot and sample lists emptied for the schema, and those lists' problems."""
+    """``obj`` for the schema, and the problems of what it leaves out: knot and sample lists
+    are checked in bulk, and each avar entry (its lists emptied) by the schema only when a
+    quick check doubts it (a shot may hold tens of thousands of avars, jsonschema needs
+    milliseconds for each)."""
     avars = obj.get("avars")
     if not isinstance(avars, list):
         return obj, []
@@ -164,7 +205,9 @@ def _schema_view(obj: dict[str, Any], file: str) -> tuple[dict[str, Any], list[P
                                                       ["avars", i, "baked", key], file)
                     b[key] = []
             a = {**a, "baked": b}
-        view.append(a)
+        if isinstance(a, dict) and _avar_ok(a):
+            continue
+        problems += schema_problems(a, SCHEMA, file, definition="avar", prefix=("avars", i))
     return {**obj, "avars": view}, problems
 
 
@@ -199,10 +242,12 @@ def _rule_problems(obj: dict[str, Any], file: str) -> list[Problem]:
             times: list[tuple[int, float]] = [
                 (k, kn["time"]) for k, kn in enumerate(spline["knots"])
                 if isinstance(kn, dict) and _is_num(kn.get("time"))]
-            for (_, t0), (k, t1) in itertools.pairwise(times):
-                if not t1 > t0:
-                    out.append(Problem(file, f"$.avars[{i}].spline.knots[{k}].time",
-                                       f"knot times must increase strictly ({t1!r} after {t0!r})"))
+            # Compared in bulk (a spline may hold millions of knots), reported one by one.
+            t = np.array([x for _, x in times], dtype=float)
+            for j in np.flatnonzero(~(t[1:] > t[:-1])).tolist():
+                (_, t0), (k, t1) = times[j], times[j + 1]
+                out.append(Problem(file, f"$.avars[{i}].spline.knots[{k}].time",
+                                   f"knot times must increase strictly ({t1!r} after {t0!r})"))
         baked = a.get("baked")
         if isinstance(baked, dict):
             t, v = baked.get("times"), baked.get("values")
@@ -227,21 +272,23 @@ def _extrap(obj: dict[str, Any] | None) -> Extrapolation:
 
 
 def _spline(obj: dict[str, Any]) -> Spline:
-    knots = []
-    for k in obj["knots"]:
-        pre = k.get("pre_tangent", {})
-        post = k.get("post_tangent", {})
-        pv = k.get("pre_value")
-        knots.append(Knot(
-            time=float(k["time"]), value=float(k["value"]),
-            pre_value=None if pv is None else float(pv),
-            next_interp=Interp(k.get("interp", "curve")),
-            pre_tan_width=float(pre.get("width", 0.0)), pre_tan_slope=float(pre.get("slope", 0.0)),
-            post_tan_width=float(post.get("width", 0.0)),
-            post_tan_slope=float(post.get("slope", 0.0)),
-        ))
-    return Spline(tuple(knots), _extrap(obj.get("pre_extrapolation")),
-                  _extrap(obj.get("post_extrapolation")))
+    # Columns, not Knot objects: a shot may hold millions of knots, and the engine works on
+    # the columns anyway.  One pass over the knots; NaN (never in a file) marks no pre-value.
+    knots = obj["knots"]
+    codes = {i.value: float(INTERP_CODES.index(i)) for i in Interp}
+    none: dict[str, float] = {}
+    nan = float("nan")
+    rows = np.array(
+        [(k["time"], k["value"], k.get("pre_value", nan), codes[k.get("interp", "curve")],
+          (pre := k.get("pre_tangent", none)).get("width", 0.0), pre.get("slope", 0.0),
+          (post := k.get("post_tangent", none)).get("width", 0.0), post.get("slope", 0.0))
+         for k in knots], dtype=float).reshape(len(knots), 8)
+    time, value, pre_value, interp, pw, ps, qw, qs = (np.ascontiguousarray(c) for c in rows.T)
+    dual = ~np.isnan(pre_value)
+    pre_value = np.where(dual, pre_value, value)
+    return Spline.from_columns(
+        KnotColumns.adopt(time, value, pre_value, dual, interp.astype(np.int8), pw, ps, qw, qs),
+        _extrap(obj.get("pre_extrapolation")), _extrap(obj.get("post_extrapolation")))
 
 
 def _baked(obj: dict[str, Any]) -> BakedAvar:
@@ -259,22 +306,26 @@ def _extrap_json(e: Extrapolation) -> dict[str, Any]:
     return out
 
 
-def _knot_json(k: Knot) -> dict[str, Any]:
-    out: dict[str, Any] = {"time": float(k.time), "value": float(k.value)}
-    if k.pre_value is not None:
-        out["pre_value"] = float(k.pre_value)
-    out["interp"] = Interp(k.next_interp).value
-    out["pre_tangent"] = {"width": float(k.pre_tan_width), "slope": float(k.pre_tan_slope)}
-    out["post_tangent"] = {"width": float(k.post_tan_width), "slope": float(k.post_tan_slope)}
-    return out
-
-
 def spline_to_json(spline: Spline) -> dict[str, Any]:
     """The ``spline`` object of an avar entry."""
+    c = spline.columns
+    names = [INTERP_CODES[i].value for i in range(len(INTERP_CODES))]
+    knots = []
+    for t, v, pv, dual, code, pw, ps, qw, qs in zip(
+            c.time.tolist(), c.value.tolist(), c.pre_value.tolist(), c.dual.tolist(),
+            c.interp.tolist(), c.pre_tan_width.tolist(), c.pre_tan_slope.tolist(),
+            c.post_tan_width.tolist(), c.post_tan_slope.tolist(), strict=True):
+        knot: dict[str, Any] = {"time": t, "value": v}
+        if dual:
+            knot["pre_value"] = pv
+        knot["interp"] = names[code]
+        knot["pre_tangent"] = {"width": pw, "slope": ps}
+        knot["post_tangent"] = {"width": qw, "slope": qs}
+        knots.append(knot)
     return {
         "pre_extrapolation": _extrap_json(spline.pre_extrap),
         "post_extrapolation": _extrap_json(spline.post_extrap),
-        "knots": [_knot_json(k) for k in spline.knots],
+        "knots": knots,
     }
 
 
@@ -309,10 +360,16 @@ def check_loadable_shot(document: dict[str, Any], path: str | os.PathLike[str]) 
     """Raise ``ValueError`` (naming the range or rule) unless the loader would accept
     ``document``: a save never writes a file the editor cannot open again."""
     try:
-        shot_from_json(document, str(path))
+        _checked(document, str(path))
     except LoadError as exc:
         raise ValueError(f"{path}: not saved, the shot could not be opened again: "
                          f"{exc.summary()}") from None
+
+
+#: The shortest line a knot can take in a shot file (its indentation and comma included).
+_LEAST_KNOT_BYTES = len('          {"time": 0.0, "value": 0.0, "interp": "held", "pre_tangent": '
+                        '{"width": 0.0, "slope": 0.0}, "post_tangent": {"width": 0.0, '
+                        '"slope": 0.0}},\n')
 
 
 def save_shot_json(shot: Shot, path: str | os.PathLike[str]) -> None:
@@ -322,6 +379,15 @@ def save_shot_json(shot: Shot, path: str | os.PathLike[str]) -> None:
     value outside the format's ranges, or over the 50 MB a shot JSON may have (``.usdc``
     has no such limit).
     """
+    splines = [a for a in shot.avars.values() if isinstance(a, Spline)]
+    samples = sum(a.times.size for a in shot.avars.values() if isinstance(a, BakedAvar))
+    # Every knot takes at least a line of JSON, every sample two numbers: a shot that cannot
+    # fit is refused before it is written out in memory (a recipe of 85,000 targets makes
+    # hundreds of megabytes).
+    least = sum(a.knot_count for a in splines) * _LEAST_KNOT_BYTES + samples * 10
+    if least > MAX_SHOT_BYTES:
+        raise ValueError(f"{path}: this shot is over {least / 2**20:.0f} MB as JSON, over the "
+                         f"{MAX_SHOT_BYTES // 2**20} MB a shot file may have; save it as .usdc")
     document = shot_to_json(shot)
     check_loadable_shot(document, path)
     data = format_json(document).encode("utf-8")

@@ -333,3 +333,38 @@ def test_format_json_writes_a_negative_zero_as_zero() -> None:
     zeros = [back["a"], back["b"][1], back["c"], back["d"][0]["e"], back["f"][0]]
     assert all(np.copysign(1.0, z) > 0 for z in zeros)
     assert "-0.05" in text and text.count("-0.0") == 1
+
+
+def test_a_number_past_a_double_is_found_however_it_is_written(tmp_path: Path) -> None:
+    """The path-by-path walk runs only when a literal could overflow; every way of writing
+    one is still caught."""
+    for text in ("9" * 300 + "e10", "1" + "0" * 320, "1e400", "-2.5E+999", "9" * 310 + ".5"):
+        path = tmp_path / "big.json"
+        path.write_text('{"a": [1.0, 2.0, {"b": ' + text + "}]}", encoding="utf-8")
+        with pytest.raises(LoadError) as info:
+            read_json(path, max_bytes=10_000)
+        assert [p.path for p in info.value.problems] == ["$.a[2].b"], text
+
+
+@given(st.recursive(
+    st.none() | st.booleans() | st.integers(-10**20, 10**20)
+    | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(
+        st.text(max_size=4) | st.integers(-3, 3) | st.booleans(), inner, max_size=4),
+    max_leaves=20))
+def test_the_fast_writer_writes_what_the_plain_one_does(value: object) -> None:
+    """One-line values go through the C encoder; the text is the same as the Python path."""
+    from recipe_editor.io import jsonload
+
+    fast = format_json({"v": value, "w": [value, {"x": value}]})
+    real = jsonload._encode_inline
+
+    def refuse(_: object) -> str:
+        raise TypeError("the plain path")
+
+    jsonload._encode_inline = refuse
+    try:
+        plain = format_json({"v": value, "w": [value, {"x": value}]})
+    finally:
+        jsonload._encode_inline = real
+    assert fast == plain

@@ -8,6 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
 
 from recipe_editor.core.recipe_types import Filter, Fit, Ingredient, Recipe, Target
@@ -435,3 +437,46 @@ def test_the_spec_copy_holds_the_example_and_its_saved_form() -> None:
     assert len(blocks) == 2
     assert blocks[0] == SPEC_EXAMPLE
     assert dump_recipe(recipe_from_json(spec_doc(), "x")) == blocks[1]
+
+
+_NUMBERS = (st.floats(allow_nan=False) | st.integers(-10**13, 10**13) | st.booleans()
+            | st.none() | st.text(max_size=3))
+
+
+@given(st.dictionaries(st.sampled_from(["avar", "scale", "offset", "shift", "fit", "colour"]),
+                       _NUMBERS | st.sampled_from(["root.rz", "a b.rz", "tail", "x.y.rz"])
+                       | st.fixed_dictionaries({"r2": _NUMBERS, "rms": _NUMBERS}),
+                       max_size=6),
+       st.dictionaries(st.sampled_from(["name", "source", "filter", "targets", "x"]),
+                       st.sampled_from(["", "tail", "root.rz", None, []])
+                       | st.fixed_dictionaries({"type": st.sampled_from(["highpass", "band"]),
+                                                "cutoff_period": _NUMBERS,
+                                                "order": _NUMBERS}),
+                       max_size=5))
+def test_the_quick_checks_accept_nothing_the_schema_refuses(target: dict, ingredient: dict) -> None:
+    """Targets and ingredients the quick checks pass skip the schema: it must agree."""
+    schema = load_schema(recipe_json.SCHEMA)
+    if recipe_json._target_ok(target):
+        check = Draft202012Validator({"$ref": "#/$defs/target", "$defs": schema["$defs"]})
+        assert not list(check.iter_errors(target))
+    if recipe_json._ingredient_ok(ingredient):
+        check = Draft202012Validator({"$ref": "#/$defs/ingredient", "$defs": schema["$defs"]})
+        assert not list(check.iter_errors(ingredient))
+
+
+def test_a_recipe_of_85000_targets_loads(tmp_path: Path) -> None:
+    """Near the 5 MB limit: the schema runs on the skeleton, the quick check on each target."""
+    targets = [{"avar": f"j{i:05d}.rz", "scale": 1.0, "offset": 0.0, "shift": 0.5}
+               for i in range(85_000)]
+    doc = {"format": "animation-recipe", "version": 1, "name": "big",
+           "ingredients": [{"name": "body", "source": "root.rz", "targets": targets}]}
+    path = tmp_path / "big.json"
+    path.write_text(json.dumps(doc, separators=(",", ":")), encoding="utf-8")
+    assert path.stat().st_size < recipe_json.MAX_RECIPE_BYTES
+    recipe = load_recipe(path)
+    assert len(recipe.ingredients[0].targets) == 85_000
+    targets[40_000]["scale"] = 2e6
+    path.write_text(json.dumps(doc, separators=(",", ":")), encoding="utf-8")
+    with pytest.raises(LoadError) as info:
+        load_recipe(path)
+    assert [p.path for p in info.value.problems] == ["$.ingredients[0].targets[40000].scale"]

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
 
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, KnotColumns, Spline
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.jsonload import load_schema
 from recipe_editor.io.shot_json import (
@@ -319,3 +319,39 @@ def test_the_documented_example_is_exactly_what_the_editor_saves() -> None:
     block = re.search(r"```json\n(.*?)```", text, re.DOTALL)
     assert block
     assert dump_shot(shot_from_json(doc_example(), "x")) == block.group(1)
+
+
+_EXTRAP = st.fixed_dictionaries(
+    {"mode": st.sampled_from(["held", "sloped", "linear", "loop_repeat", "spin", 3])},
+    optional={"slope": st.floats(allow_nan=False) | st.booleans() | st.text(max_size=2),
+              "x": st.none()})
+
+
+@given(st.dictionaries(
+    st.sampled_from(["name", "spline", "baked", "colour"]),
+    st.sampled_from(["root.rz", "root", "a b.rz", "g/j.rz", ""]) | st.none()
+    | st.dictionaries(st.sampled_from(["pre_extrapolation", "post_extrapolation", "knots",
+                                       "times", "values", "x"]),
+                      _EXTRAP | st.just([]) | st.just([1.0]) | st.none(), max_size=4),
+    max_size=4))
+def test_the_quick_avar_check_accepts_nothing_the_schema_refuses(avar: dict) -> None:
+    """Avar entries (lists emptied) the quick check passes skip the schema: it must agree."""
+    from recipe_editor.io import shot_json
+
+    if shot_json._avar_ok(avar):
+        schema = load_schema(shot_json.SCHEMA)
+        check = Draft202012Validator({"$ref": "#/$defs/avar", "$defs": schema["$defs"]})
+        assert not list(check.iter_errors(avar))
+
+
+def test_a_shot_too_big_for_json_is_refused_before_it_is_written_out(tmp_path: Path) -> None:
+    """400,000 knots cannot fit in 50 MB: refused at once, with one line, nothing written."""
+    n = 400_000
+    t = np.arange(n, dtype=float)
+    shot = Shot(start=0.0, end=float(n), avars={"a.rz": Spline.from_columns(
+        KnotColumns.adopt(t, np.zeros(n), np.zeros(n), np.zeros(n, dtype=bool),
+                          np.full(n, 2, dtype=np.int8), np.zeros(n), np.zeros(n),
+                          np.zeros(n), np.zeros(n)))})
+    with pytest.raises(ValueError, match=r"over \d+ MB as JSON, over the 50 MB .* \.usdc"):
+        save_shot(shot, tmp_path / "big.json")
+    assert not (tmp_path / "big.json").exists()
