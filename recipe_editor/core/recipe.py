@@ -307,11 +307,10 @@ def filtered_source(ingredient: Ingredient, source_curve: Avar, shot: Shot,
     if flt is None or not spline.knot_count:
         return spline
     shifts = [tgt.shift for tgt in ingredient.targets] or [0.0]
-    window = (min(shifts), max(shifts), shot.start, shot.end, shot.loop)
-    # Splines are immutable, so the same object filtered the same way gives the same curve:
-    # an edit of a target's scale or offset, or a second ingredient on the same source,
-    # reuses it.
-    key = (id(spline), flt, window)
+    # Splines are immutable, so the same object filtered the same way, for targets read at
+    # the same shifts, gives the same curve: an edit of a target's scale or offset, or a
+    # second ingredient on the same source, reuses it.
+    key = (id(spline), flt, shot.start, shot.end, shot.loop, tuple(sorted(set(shifts))))
     cached = cache._filtered.get(key) if cache is not None else None
     if cached is not None and cached[0] is spline:
         return cached[1]

@@ -329,15 +329,21 @@ def spline_to_json(spline: Spline) -> dict[str, Any]:
     }
 
 
-def shot_to_json(shot: Shot) -> dict[str, Any]:
-    """The JSON document of ``shot``, keys in the documented order."""
+def shot_to_json(shot: Shot, *, lists: bool = True) -> dict[str, Any]:
+    """The JSON document of ``shot``, keys in the documented order (without ``lists``, every
+    knot and sample list is left empty)."""
     avars = []
     for name, avar in shot.avars.items():
         if isinstance(avar, BakedAvar):
-            avars.append({"name": name, "baked": {"times": avar.times.tolist(),
-                                                  "values": avar.values.tolist()}})
-        else:
+            avars.append({"name": name, "baked": {
+                "times": avar.times.tolist() if lists else [],
+                "values": avar.values.tolist() if lists else []}})
+        elif lists:
             avars.append({"name": name, "spline": spline_to_json(avar)})
+        else:
+            avars.append({"name": name, "spline": {
+                "pre_extrapolation": _extrap_json(avar.pre_extrap),
+                "post_extrapolation": _extrap_json(avar.post_extrap), "knots": []}})
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -366,6 +372,50 @@ def check_loadable_shot(document: dict[str, Any], path: str | os.PathLike[str]) 
                          f"{exc.summary()}") from None
 
 
+def check_shot(shot: Shot, path: str | os.PathLike[str]) -> None:
+    """Raise ``ValueError`` (naming the range or rule) unless the loader would accept ``shot``
+    saved as JSON: the document without its knot and sample lists is checked as the loader
+    checks it, and the lists, whose rules are ranges and increasing times (which splines
+    and baked avars keep), in bulk on their columns."""
+    check_loadable_shot(shot_to_json(shot, lists=False), path)
+    problems: list[Problem] = []
+    for i, avar in enumerate(shot.avars.values()):
+        if isinstance(avar, BakedAvar):
+            for key, column, allowed in (("times", avar.times, TIME),
+                                         ("values", avar.values, VALUE)):
+                for k in _outside(column, allowed)[:1]:
+                    problems.append(_column_problem(str(path), ["avars", i, "baked", key, int(k)],
+                                                    float(column[k]), allowed))
+            continue
+        c = avar.columns
+        knots = [("time", c.time, TIME), ("value", c.value, VALUE),
+                 ("pre_value", np.where(c.dual, c.pre_value, 0.0), VALUE),
+                 ("pre_tangent.width", c.pre_tan_width, TANGENT_WIDTH),
+                 ("pre_tangent.slope", c.pre_tan_slope, VALUE),
+                 ("post_tangent.width", c.post_tan_width, TANGENT_WIDTH),
+                 ("post_tangent.slope", c.post_tan_slope, VALUE)]
+        for key, column, allowed in knots:
+            for k in _outside(column, allowed)[:1]:
+                problems.append(_column_problem(str(path), ["avars", i, "spline", "knots",
+                                                            int(k), *key.split(".")],
+                                                float(column[k]), allowed))
+    if problems:
+        raise ValueError(f"{path}: not saved, the shot could not be opened again: "
+                         f"{LoadError(problems).summary()}")
+
+
+def _outside(column: np.ndarray, allowed: Any) -> np.ndarray:
+    """Indices of the numbers of ``column`` outside ``allowed`` (NaN included)."""
+    return np.flatnonzero(~((column >= allowed.low) & (column <= allowed.high)))
+
+
+def _column_problem(file: str, where: list[str | int], value: float, allowed: Any) -> Problem:
+    if not np.isfinite(value):
+        return Problem(file, json_path(where), "every number must be finite")
+    return Problem(file, json_path(where), f"{shown_value(value)} is out of range: must be "
+                                           f"{allowed.text()}")
+
+
 #: The shortest line a knot can take in a shot file (its indentation and comma included).
 _LEAST_KNOT_BYTES = len('          {"time": 0.0, "value": 0.0, "interp": "held", "pre_tangent": '
                         '{"width": 0.0, "slope": 0.0}, "post_tangent": {"width": 0.0, '
@@ -388,9 +438,8 @@ def save_shot_json(shot: Shot, path: str | os.PathLike[str]) -> None:
     if least > MAX_SHOT_BYTES:
         raise ValueError(f"{path}: this shot is over {least / 2**20:.0f} MB as JSON, over the "
                          f"{MAX_SHOT_BYTES // 2**20} MB a shot file may have; save it as .usdc")
-    document = shot_to_json(shot)
-    check_loadable_shot(document, path)
-    data = format_json(document).encode("utf-8")
+    check_shot(shot, path)
+    data = format_json(shot_to_json(shot)).encode("utf-8")
     if len(data) > MAX_SHOT_BYTES:
         raise ValueError(f"{path}: this shot is {len(data) / 2**20:.1f} MB as JSON, over the "
                          f"{MAX_SHOT_BYTES // 2**20} MB a shot file may have; save it as .usdc")

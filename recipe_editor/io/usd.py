@@ -97,11 +97,11 @@ def write_usd(shot: Shot, path: str | os.PathLike[str], *, layout: str | None = 
     without one, or a shot the readers would refuse (a value outside the format's ranges),
     writing nothing.
     """
-    from recipe_editor.io.shot_json import check_loadable_shot, shot_to_json
+    from recipe_editor.io.shot_json import check_shot
 
     if layout is not None and layout not in LAYOUTS:
         raise ValueError(f"unknown USD layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
-    check_loadable_shot(shot_to_json(shot), path)
+    check_shot(shot, path)
     if layout != "avars" and rig is None:
         from recipe_editor.io.rig_json import find_rig
 

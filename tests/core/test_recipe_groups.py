@@ -207,3 +207,18 @@ def test_a_far_delayed_target_is_filtered_over_its_own_window(monkeypatch) -> No
     np.testing.assert_allclose(both["far.rz"].eval(frames), far.offset, atol=1e-6)
     assert both["far.rz"].knot_count <= (engine.KNOT_BUDGET_FACTOR
                                          * shot.avars["root.rz"].knot_count)
+
+
+def test_a_cached_filtered_source_is_not_reused_for_other_shifts_between() -> None:
+    """Two ingredients with the same extreme shifts but a far target between them read
+    different windows: the cache must not hand one the other's curve."""
+    shot = Shot(fps=24.0, start=1.0, end=200.0, avars={"root.rz": swim_source()})
+    cache = engine.ApplyCache()
+    ends = (Target("a.rz", 1.0, 0.0, 0.0), Target("b.rz", 1.0, 0.0, 1.0e6))
+    middle = (*ends, Target("c.rz", 1.0, 0.0, 5.0e5))
+    source = shot.avars["root.rz"]
+    first = engine.filtered_source(Ingredient("i", "root.rz", ends, HIGH), source, shot, cache)
+    second = engine.filtered_source(Ingredient("i", "root.rz", middle, HIGH), source, shot,
+                                    cache)
+    cold = engine.filtered_source(Ingredient("i", "root.rz", middle, HIGH), source, shot)
+    assert second == cold and second != first

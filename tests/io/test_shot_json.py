@@ -355,3 +355,35 @@ def test_a_shot_too_big_for_json_is_refused_before_it_is_written_out(tmp_path: P
     with pytest.raises(ValueError, match=r"over \d+ MB as JSON, over the 50 MB .* \.usdc"):
         save_shot(shot, tmp_path / "big.json")
     assert not (tmp_path / "big.json").exists()
+
+
+_BIG = st.sampled_from([0.0, 1.5, -3.0, 9.9e6, 1.1e7, -1.1e7, 2e12, -5e11, 1e13])
+
+
+@settings(max_examples=60)
+@given(st.lists(st.tuples(_BIG, _BIG, _BIG, st.booleans()), min_size=1, max_size=4),
+       st.lists(st.tuples(_BIG, _BIG), max_size=3), _BIG,
+       st.sampled_from(["root.rz", "root", "g/j.rz"]))
+def test_checking_a_shot_in_bulk_says_what_reloading_its_document_says(
+        knots: list, samples: list, slope: float, name: str) -> None:
+    """``check_shot`` (columns checked in bulk) refuses exactly the shots whose JSON document
+    the loader refuses."""
+    from recipe_editor.io.shot_json import check_loadable_shot, check_shot, shot_to_json
+
+    times = sorted({k[0] for k in knots})
+    spline = Spline(tuple(Knot(t, v, pre_value=v if dual else None, pre_tan_width=abs(w),
+                               post_tan_slope=w)
+                          for t, (_, v, w, dual) in zip(times, knots, strict=False)),
+                    Extrapolation(ExtrapMode.SLOPED, slope))
+    st_times = sorted({s[0] for s in samples})
+    baked = BakedAvar(np.array(st_times), np.array([s[1] for s in samples][:len(st_times)]))
+    shot = Shot(start=0.0, end=10.0, avars={name: spline, "b.rz": baked})
+    verdicts = []
+    for check in (lambda: check_shot(shot, "s.json"),
+                  lambda: check_loadable_shot(shot_to_json(shot), "s.json")):
+        try:
+            check()
+            verdicts.append(True)
+        except ValueError:
+            verdicts.append(False)
+    assert verdicts[0] == verdicts[1]
