@@ -99,16 +99,17 @@ def json_path(parts: Iterator[str | int] | list[str | int] | tuple[str | int, ..
     return out
 
 
-def _max_depth(data: bytes) -> int:
-    """Deepest nesting of ``[``/``{`` outside strings, without recursion."""
-    stripped = _STRING.sub(b'""', data)
+def _max_depth(data: bytes, stripped: bytes | None = None) -> int:
+    """Deepest nesting of ``[``/``{`` outside strings, without recursion (``stripped``: the
+    data with every string emptied, when the caller has it)."""
+    if stripped is None:
+        stripped = _STRING.sub(b'""', data)
     arr = np.frombuffer(stripped, dtype=np.uint8)
-    step = (np.isin(arr, (ord("["), ord("{")))).astype(np.int32) - (
-        np.isin(arr, (ord("]"), ord("}")))
-    ).astype(np.int32)
+    step = ((arr == ord("[")) | (arr == ord("{"))).astype(np.int8) - (
+        (arr == ord("]")) | (arr == ord("}"))).astype(np.int8)
     if step.size == 0:
         return 0
-    return int(np.cumsum(step).max())
+    return int(np.cumsum(step, dtype=np.int32).max())
 
 
 def _megabytes(n: int) -> str:
@@ -136,7 +137,8 @@ def read_json(path: str | os.PathLike[str], *, max_bytes: int) -> Any:
             file, "", f"not UTF-8 text (invalid byte 0x{data[exc.start]:02x} at offset {exc.start})"
         )) from None
     text = text.removeprefix("\ufeff")
-    depth = _max_depth(data)
+    stripped = _STRING.sub(b'""', data)
+    depth = _max_depth(data, stripped)
     if depth > MAX_DEPTH:
         raise LoadError(Problem(
             file, "", f"nested {depth} levels deep; the limit is {MAX_DEPTH}"))
@@ -158,9 +160,12 @@ def read_json(path: str | os.PathLike[str], *, max_bytes: int) -> Any:
             flagged.append(v)
         return v
 
+    # A Python hook on every integer costs seconds on a big shot: it is needed only where a
+    # literal could overflow a double.
+    huge = _could_overflow(data)
     try:
         obj = json.loads(text, object_pairs_hook=pairs, parse_constant=constant,
-                         parse_int=integer)
+                         parse_int=integer if huge else None)
     except json.JSONDecodeError as exc:
         if exc.pos >= len(text.rstrip()) or exc.msg.startswith("Unterminated string"):
             msg = f"truncated: the JSON ends before it is complete (line {exc.lineno})"
@@ -172,8 +177,7 @@ def read_json(path: str | os.PathLike[str], *, max_bytes: int) -> Any:
     # The walk that finds each bad number and duplicate key with its path costs seconds on a
     # big shot: it runs only when the parser met one, or a number literal that could
     # overflow a double (one with 100 digits, or a 3-digit exponent).
-    problems = (list(_strictness_problems(obj, file)) if flagged or _HUGE_NUMBER.search(data)
-                else [])
+    problems = list(_strictness_problems(obj, file)) if flagged or huge else []
     if _SURROGATE_ESCAPE.search(text):
         problems.extend(surrogate_problems(obj, file))
     if problems:
@@ -215,7 +219,16 @@ def _surrogate_message(text: str) -> str:
             "a character, so the text could never be written as UTF-8")
 
 
-_HUGE_NUMBER = re.compile(rb"\d{100}|[eE][+-]?\d{3}")
+def _could_overflow(data: bytes) -> bool:
+    """True when ``data`` holds a run of 100 digits or an exponent of 3 digits: the only ways
+    to write a number too large for a double (a 99-digit mantissa times 10**99 is not)."""
+    shape = data.translate(_SHAPES)
+    return b"0" * 100 in shape or b"e000" in shape or b"e+000" in shape
+
+
+#: Every byte as its kind, for ``_could_overflow``: digits 0, exponent marks e, signs +.
+_SHAPES = bytes(ord("0") if chr(c).isdigit() and c < 128 else ord("e") if c in b"eE"
+                else ord("+") if c in b"+-" else ord(" ") for c in range(256))
 
 
 def _strictness_problems(obj: Any, file: str) -> Iterator[Problem]:

@@ -378,42 +378,43 @@ def check_shot(shot: Shot, path: str | os.PathLike[str]) -> None:
     checks it, and the lists, whose rules are ranges and increasing times (which splines
     and baked avars keep), in bulk on their columns."""
     check_loadable_shot(shot_to_json(shot, lists=False), path)
+    avars = list(shot.avars.values())
+    splines = [(i, a.columns) for i, a in enumerate(avars) if isinstance(a, Spline)]
+    baked = [(i, a) for i, a in enumerate(avars) if isinstance(a, BakedAvar)]
+    fields: list[tuple[list[str | int], list[np.ndarray], Any, list[int]]] = [
+        (["spline", "knots", *key.split(".")], [get(c) for _, c in splines], allowed,
+         [i for i, _ in splines])
+        for key, get, allowed in (
+            ("time", lambda c: c.time, TIME), ("value", lambda c: c.value, VALUE),
+            ("pre_value", lambda c: np.where(c.dual, c.pre_value, 0.0), VALUE),
+            ("pre_tangent.width", lambda c: c.pre_tan_width, TANGENT_WIDTH),
+            ("pre_tangent.slope", lambda c: c.pre_tan_slope, VALUE),
+            ("post_tangent.width", lambda c: c.post_tan_width, TANGENT_WIDTH),
+            ("post_tangent.slope", lambda c: c.post_tan_slope, VALUE))]
+    fields += [(["baked", key], [getattr(a, key) for _, a in baked], allowed,
+                [i for i, _ in baked])
+               for key, allowed in (("times", TIME), ("values", VALUE))]
     problems: list[Problem] = []
-    for i, avar in enumerate(shot.avars.values()):
-        if isinstance(avar, BakedAvar):
-            for key, column, allowed in (("times", avar.times, TIME),
-                                         ("values", avar.values, VALUE)):
-                for k in _outside(column, allowed)[:1]:
-                    problems.append(_column_problem(str(path), ["avars", i, "baked", key, int(k)],
-                                                    float(column[k]), allowed))
+    # Every avar's column of a field in one array: a shot may hold 85,000 avars.
+    for where, columns, allowed, owners in fields:
+        if not columns:
             continue
-        c = avar.columns
-        knots = [("time", c.time, TIME), ("value", c.value, VALUE),
-                 ("pre_value", np.where(c.dual, c.pre_value, 0.0), VALUE),
-                 ("pre_tangent.width", c.pre_tan_width, TANGENT_WIDTH),
-                 ("pre_tangent.slope", c.pre_tan_slope, VALUE),
-                 ("post_tangent.width", c.post_tan_width, TANGENT_WIDTH),
-                 ("post_tangent.slope", c.post_tan_slope, VALUE)]
-        for key, column, allowed in knots:
-            for k in _outside(column, allowed)[:1]:
-                problems.append(_column_problem(str(path), ["avars", i, "spline", "knots",
-                                                            int(k), *key.split(".")],
-                                                float(column[k]), allowed))
+        every = np.concatenate(columns)
+        bad = np.flatnonzero(~((every >= allowed.low) & (every <= allowed.high)))
+        if not bad.size:
+            continue
+        starts = np.cumsum([0] + [c.size for c in columns])
+        for j in np.unique(np.searchsorted(starts, bad, side="right") - 1)[:20].tolist():
+            k = int(bad[np.searchsorted(bad, starts[j])] - starts[j])
+            value = float(columns[j][k])
+            at = json_path(["avars", owners[j], *where[:2], k, *where[2:]])
+            problems.append(Problem(str(path), at, "every number must be finite"
+                                    if not np.isfinite(value) else
+                                    f"{shown_value(value)} is out of range: must be "
+                                    f"{allowed.text()}"))
     if problems:
         raise ValueError(f"{path}: not saved, the shot could not be opened again: "
-                         f"{LoadError(problems).summary()}")
-
-
-def _outside(column: np.ndarray, allowed: Any) -> np.ndarray:
-    """Indices of the numbers of ``column`` outside ``allowed`` (NaN included)."""
-    return np.flatnonzero(~((column >= allowed.low) & (column <= allowed.high)))
-
-
-def _column_problem(file: str, where: list[str | int], value: float, allowed: Any) -> Problem:
-    if not np.isfinite(value):
-        return Problem(file, json_path(where), "every number must be finite")
-    return Problem(file, json_path(where), f"{shown_value(value)} is out of range: must be "
-                                           f"{allowed.text()}")
+                         f"{LoadError(sort_problems(problems, {})).summary()}")
 
 
 #: The shortest line a knot can take in a shot file (its indentation and comma included).
