@@ -31,6 +31,7 @@ is there, then filtered:
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -152,14 +153,12 @@ def stroke_period(values: np.ndarray, cutoff_period: float, dt: float = 1.0) -> 
     m = coarse.size
     if m < 8:
         return None
-    u = np.arange(m, dtype=float) - 0.5 * (m - 1)
+    u, window, size, freqs = _spectrum_grid(m, h)
     line = coarse.mean() + u * (float(u @ coarse) / float(u @ u))
-    rest = (coarse - line) * np.hanning(m)
+    rest = (coarse - line) * window
     if not np.any(np.abs(rest) > 1e-12 * max(float(np.abs(coarse).max()), 1.0)):
         return None
-    size = sfft.next_fast_len(4 * m, real=True)
     power = np.abs(sfft.rfft(rest, size)) ** 2
-    freqs = sfft.rfftfreq(size, d=h)
     band = np.flatnonzero((freqs > 1.0 / cutoff_period) & (freqs > 1.5 / (m * h))
                           & (freqs <= min(0.5, 0.5 / h)))
     if band.size == 0:
@@ -174,6 +173,18 @@ def stroke_period(values: np.ndarray, cutoff_period: float, dt: float = 1.0) -> 
     shift = min(max(0.5 * (a - c) / curve, -0.5), 0.5) if curve < 0 else 0.0
     f = freqs[i] + shift * (freqs[1] - freqs[0])
     return 1.0 / f if f > 0 else None
+
+
+@lru_cache(maxsize=32)
+def _spectrum_grid(m: int, h: float) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    """For ``m`` samples ``h`` frames apart: centred sample numbers, the Hann window, the
+    zero-padded FFT length and its frequencies (the same on every drag step)."""
+    u = np.arange(m, dtype=float) - 0.5 * (m - 1)
+    size = sfft.next_fast_len(4 * m, real=True)
+    out = (u, np.hanning(m), size, sfft.rfftfreq(size, d=h))
+    for a in (out[0], out[1], out[3]):
+        a.setflags(write=False)
+    return out
 
 
 def continuation(values: np.ndarray, count: int, period: float | None,
@@ -232,15 +243,19 @@ def _stroke_continuation(x: np.ndarray, ahead: np.ndarray, period: float,
     rest = tail - design[:, :3] @ trend
     if float(miss @ miss) > 0.5 * float(rest @ rest):
         return None
-    coef = np.delete(coef, 2)
+    coef = coef[_NO_BEND[:coef.size - 1]]
     out = _design(ahead, period, harmonics) @ coef
     # Start on the last sample: the fit's miss there fades out over a quarter stroke.
-    out = out[1:] + (x[-1] - out[0]) * np.exp(-ahead[1:] / (0.25 * period))
+    out = out[1:] + (x[-1] - out[0]) * np.exp(ahead[1:] * (-4.0 / period))
     # The model is bounded (a line and sinusoids), but a poorly determined fit could swing
     # wide: never further from the line than the signal's range.
-    room = float(np.ptp(x)) or max(abs(float(x[-1])), 1.0)
+    room = 2.0 * (float(x.max() - x.min()) or max(abs(float(x[-1])), 1.0))
     line = coef[0] + coef[1] * ahead[1:]
-    return np.clip(out, line - 2.0 * room, line + 2.0 * room)
+    return np.minimum(np.maximum(out, line - room), line + room)
+
+
+#: The coefficients of the continuation: all but the bend (index 2), which is not continued.
+_NO_BEND = np.array([0, 1, *range(3, 3 + 2 * STROKE_HARMONICS)])
 
 
 def _design(tau: np.ndarray, period: float, harmonics: int, *, bend: bool = False) -> np.ndarray:
@@ -263,5 +278,15 @@ def _apply(x: np.ndarray, kind: Literal["highpass", "lowpass"], cutoff_period: f
            order: float | None, dt: float) -> np.ndarray:
     """Filter one period ``x`` of a periodic signal."""
     spectrum = sfft.rfft(x)
-    spectrum *= response(sfft.rfftfreq(x.size, d=dt), kind, cutoff_period, order)
+    spectrum *= _gains(x.size, dt, kind, float(cutoff_period), order)
     return sfft.irfft(spectrum, n=x.size)
+
+
+@lru_cache(maxsize=32)
+def _gains(n: int, dt: float, kind: Literal["highpass", "lowpass"], cutoff_period: float,
+           order: float | None) -> np.ndarray:
+    """The response at the frequencies of an ``n``-sample FFT: the same on every drag step of
+    a filtered source, so computed once."""
+    gains = response(sfft.rfftfreq(n, d=dt), kind, cutoff_period, order)
+    gains.setflags(write=False)
+    return gains

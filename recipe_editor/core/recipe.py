@@ -27,7 +27,7 @@ import numpy as np
 
 from recipe_editor.core.limits import MAX_FILTER_SAMPLES
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe
-from recipe_editor.core.sampling import SampleCache
+from recipe_editor.core.sampling import COLUMN_NAMES, SampleCache
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.ts import (
     INTERP_CODES,
@@ -474,7 +474,20 @@ def _outside_slope(spline: Spline, end: float, side: float) -> float | None:
     knot = float(spline.times[0] if side < 0 else spline.times[-1])
     if end != knot:
         return None
-    return float(spline.eval_derivative(np.array([knot + side]))[0])
+    extrap = spline.pre_extrap if side < 0 else spline.post_extrap
+    if extrap.mode is ExtrapMode.HELD:
+        return 0.0
+    if extrap.mode is ExtrapMode.SLOPED:
+        return float(extrap.slope)
+    # A linear extrapolation takes its slope from the end segment: a spline of just that
+    # segment gives it without building the evaluation tables of the whole curve (this runs
+    # on every step of a drag).
+    ends = slice(0, 2) if side < 0 else slice(-2, None)
+    c = spline.columns
+    piece = Spline.from_columns(KnotColumns.adopt(*(getattr(c, name)[ends]
+                                                    for name in COLUMN_NAMES)),
+                                spline.pre_extrap, spline.post_extrap)
+    return float(piece.eval_derivative(np.array([knot + side]))[0])
 
 
 def _line(spline: Spline, t: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
