@@ -29,6 +29,7 @@ import statistics
 import time
 
 import numpy as np
+from ts_baseline import ts_resample
 
 from recipe_editor.core.recipe_types import Filter, Ingredient, Recipe, Target
 from recipe_editor.core.shot import Shot
@@ -110,27 +111,6 @@ def measure(doc: Document, avar: str, repeats: int) -> tuple[list[float], list[f
     return out, cpu, materialise
 
 
-def ts_resample(doc: Document, repeats: int = 5) -> tuple[float, float]:
-    """Median wall-clock and CPU milliseconds of evaluating every target of ``doc`` at every
-    frame of its shot with OpenUSD Ts (the splines converted beforehand, not timed)."""
-    from recipe_editor.io.ts_convert import to_ts
-
-    frames = doc.shot.frames().tolist()
-    splines = [to_ts(doc.curve(avar)) for avar in doc.target_avars()]
-    wall: list[float] = []
-    cpu: list[float] = []
-    for _ in range(repeats):
-        c0 = time.process_time()
-        t0 = time.perf_counter()
-        for spline in splines:
-            ev = spline.Eval
-            for f in frames:
-                ev(f)
-        wall.append((time.perf_counter() - t0) * 1e3)
-        cpu.append((time.process_time() - c0) * 1e3)
-    return statistics.median(wall), statistics.median(cpu)
-
-
 def p95(values: list[float]) -> float:
     return float(np.percentile(values, 95))
 
@@ -144,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, build in cases:
         doc, avar = build()
         lat, cpu, mat = measure(doc, avar, args.repeats)
-        base_wall, base_cpu = ts_resample(doc)
+        base_wall, base_cpu = ts_resample([doc.curve(a) for a in doc.target_avars()],
+                                          doc.shot.frames())
         figures = [("edit_ms_median", statistics.median(lat), base_wall),
                    ("edit_ms_p95", p95(lat), base_wall),
                    ("edit_cpu_ms_median", statistics.median(cpu), base_cpu),

@@ -9,7 +9,8 @@ ingredient) and the per-target transforms; and the knot counts.
 
 Each case also measures, in the same run, an OpenUSD Ts resample of the same 100 targets
 (every target spline, converted to a ``pxr.Ts.Spline`` beforehand, evaluated at every frame
-with ``Ts.Spline.Eval``: ``*_ts_resample_ms``, CPU, median of 5), and prints every figure
+with ``Ts.Spline.Eval``, ``benchmarks/ts_baseline.py``: ``*_ts_resample_ms``, CPU, median
+of 5), and prints every figure
 again as a ratio to it (``*_vs_ts_resample``).  ``name: value`` lines.
 
     .venv/bin/python benchmarks/bench_recipe.py
@@ -18,10 +19,10 @@ again as a ratio to it (``*_vs_ts_resample``).  ``name: value`` lines.
 from __future__ import annotations
 
 import os
-import statistics
 import time
 
 import numpy as np
+from ts_baseline import ts_resample
 
 from recipe_editor.core.recipe import ApplyCache, apply_ingredient, filtered_source
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
@@ -70,23 +71,6 @@ def best_ms(fn, source: Spline, edit) -> float:
     return min(times)
 
 
-def ts_resample_ms(targets: dict[str, Spline], frames: np.ndarray) -> float:
-    """Median CPU milliseconds of evaluating every target at every frame with OpenUSD Ts."""
-    from recipe_editor.io.ts_convert import to_ts
-
-    splines = [to_ts(s) for s in targets.values()]
-    grid = frames.tolist()
-    times = []
-    for _ in range(5):
-        t0 = time.thread_time()
-        for spline in splines:
-            ev = spline.Eval
-            for f in grid:
-                ev(f)
-        times.append((time.thread_time() - t0) * 1e3)
-    return statistics.median(times)
-
-
 def main() -> None:
     targets = tuple(Target(f"seg{i:03d}.rz", 1.0 + 0.01 * i, 0.5 * i, 0.1 * i)
                     for i in range(N_TARGETS))
@@ -115,7 +99,7 @@ def main() -> None:
         ms_plain = best_ms(plain_fn, source, rebuilt)
         ms_high = best_ms(high_fn, source, dragged)
         ms_fit = best_ms(fit_fn, source, dragged)
-        base = ts_resample_ms(out, shot.frames())
+        base = ts_resample(out.values(), shot.frames())[1]
         print(f"{label}_source_knots: {len(source.knots)}")
         print(f"{label}_targets: {N_TARGETS}")
         print(f"{label}_frames: {int(END - START + 1)}")

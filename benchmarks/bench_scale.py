@@ -8,11 +8,12 @@
 Each size runs in a process of its own, so its peak memory is its own: the files are
 written first, then ``apply``'s stages are timed one by one (wall clock, seconds): reading
 the recipe, reading the shot, applying it (the engine), checking the result as a save does,
-and writing it as ``.usdc`` (a shot this large cannot be JSON: that save is refused at once).
+and with ``--usd`` writing it as ``.usdc`` (a shot this large cannot be JSON: that save is
+refused at once; OpenUSD authoring takes minutes at 100x targets).
 Prints ``name: value`` lines per size, then for each stage the slope of log(time) against
 log(size) from 1x to 100x: 1 is linear, 2 quadratic.
 
-    .venv/bin/python benchmarks/bench_scale.py [--skip-usd]
+    .venv/bin/python benchmarks/bench_scale.py [--usd]
 """
 
 from __future__ import annotations
@@ -92,18 +93,18 @@ def one(kind: str, size: int, write_usd: bool) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--skip-usd", action="store_true", help="do not time writing .usdc")
+    parser.add_argument("--usd", action="store_true", help="also time writing .usdc")
     parser.add_argument("--one", nargs=2, metavar=("KIND", "SIZE"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
-        print(json.dumps(one(args.one[0], int(args.one[1]), not args.skip_usd)))
+        print(json.dumps(one(args.one[0], int(args.one[1]), args.usd)))
         return 0
     for kind, sizes in SIZES.items():
         results = []
         for size in sizes:
             cmd = [sys.executable, __file__, "--one", kind, str(size)]
-            if args.skip_usd:
-                cmd.append("--skip-usd")
+            if args.usd:
+                cmd.append("--usd")
             proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
             figures = json.loads(proc.stdout.splitlines()[-1])
             results.append(figures)
