@@ -18,12 +18,15 @@ is there, then filtered:
 1. The *stroke*: the dominant period shorter than the cutoff (the peak of the
    Hann-windowed spectrum, interpolated between bins), on about one sample per frame.
 2. At each end, the last ``FIT_STROKES`` strokes are fitted by least squares with a
-   straight line (the slow trend) plus ``STROKE_HARMONICS`` harmonics of that period,
-   and the signal is continued by that model for ``PREDICT_PERIODS`` cutoff periods (and
-   as far again as the caller reads past the end, ``reach``); the fit's miss at the last
-   sample fades out over a quarter stroke, so the continuation starts on the signal.
-   A swim stroke cut off mid-swing by the end of the shot carries on as a stroke, so
-   the high-passed tail keeps swimming right up to the last frame, and past it.
+   parabola (the slow trend: a turn bends) plus ``STROKE_HARMONICS`` harmonics of that
+   period, and the signal is continued by the harmonics on the trend's tangent for
+   ``PREDICT_PERIODS`` cutoff periods (and as far again as the caller reads past the end,
+   ``reach``); the fit's miss at the last sample fades out over a quarter stroke, so the
+   continuation starts on the signal.  A swim stroke cut off mid-swing by the end of the
+   shot carries on as a stroke, so the high-passed tail keeps swimming right up to the
+   last frame, and past it.  Where nothing oscillates (or the harmonics explain less than
+   half of what the trend leaves) the signal goes on with the slope the caller gives
+   (``slopes``: 0 for a curve held past its knots), else its tangent at the end.
 3. The padded signal, minus the line through *its* ends, followed by its odd reflection,
    is one period of a signal continuous in value and slope, which is filtered; the
    original span (and ``reach``) is cropped back out.
