@@ -20,6 +20,7 @@ from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.shots import load_shot
 
+
 class FramesError(ValueError):
     """A ``--frames`` value that does not parse or describes no frames."""
 
