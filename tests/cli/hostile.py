@@ -191,7 +191,7 @@ CASES: tuple[Case, ...] = (
          1, "2000000.0 is out of range: must be in (0, 1000000]", not_written=("x.json",)),
     Case("--frames=-1e308:1e308:1e300",
          ("sample", "s.json", "--avars", "root.rz", "--frames=-1e308:1e308:1e300"),
-         2, "2e+08 frames is over the 10000000 limit"),
+         2, "2e+08 frames is over the limit of 2,000,000 values"),
     Case("--min-shift above --max-shift",
          ("extract", "s.json", "--source", "root.rz", "--targets", "tail.rz", "--min-shift", "5",
           "--max-shift", "2"), 2, "--min-shift 5 is above --max-shift 2"),
