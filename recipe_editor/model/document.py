@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import math
 import time as _time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -55,6 +55,14 @@ _KEEP: Any = object()
 class _State:
     shot: Shot
     recipe: Recipe
+    #: ``(avar, knot index)`` of the knots whose tangents are broken on purpose: the
+    #: editor's state, undoable with the rest, never saved (see ``docs/editor.md``).
+    broken: frozenset[tuple[str, int]] = frozenset()
+
+    def same(self, other: _State) -> bool:
+        """The same shot, recipe and broken tangents."""
+        return (self.broken == other.broken and self.shot == other.shot
+                and self.recipe == other.recipe)
 
 
 @dataclass(frozen=True, slots=True)
@@ -239,7 +247,8 @@ class KnotDrag(_Session):
         knot = _moved_knot(knots, self.index, time, value)
         new_knots = (*knots[:self.index], knot, *knots[self.index + 1:])
         shot = self._snapshot.state.shot.with_avar(self.avar, self._spline.with_knots(new_knots))
-        self._doc._session_apply(self, _State(shot, self._snapshot.state.recipe), False, t0)
+        snap = self._snapshot.state
+        self._doc._session_apply(self, _State(shot, snap.recipe, snap.broken), False, t0)
         return knot
 
 
@@ -255,6 +264,35 @@ def _moved_knot(knots: Sequence[Knot], i: int, time: float, value: float) -> Kno
     # A dual-valued knot moves as a whole: its jump is kept.
     pre = None if k.pre_value is None else k.pre_value + (v - k.value)
     return k.with_(time=t, value=v, pre_value=pre)
+
+
+def _carried_marks(state: _State, shot: Shot) -> frozenset[tuple[str, int]]:
+    """``state``'s broken-tangent marks on the knots of ``shot``: a curve with as many knots
+    as before keeps them by index (moves, scales and tangent edits keep the knots' order);
+    one that gained or lost knots keeps them on the knots still at the same times; a curve
+    that is gone, or no longer a spline, loses them."""
+    if not state.broken or shot is state.shot:
+        return state.broken
+    by_avar: dict[str, list[int]] = {}
+    for avar, i in state.broken:
+        by_avar.setdefault(avar, []).append(i)
+    out: set[tuple[str, int]] = set()
+    for avar, indices in by_avar.items():
+        old, new = state.shot.avars.get(avar), shot.avars.get(avar)
+        if new is old:
+            out.update((avar, i) for i in indices)
+        elif not (isinstance(old, Spline) and isinstance(new, Spline)):
+            continue
+        elif new.knot_count == old.knot_count:
+            out.update((avar, i) for i in indices)
+        else:
+            times = np.asarray(new.times)
+            for i in indices:
+                t = float(old.times[i])
+                j = int(np.searchsorted(times, t))
+                if j < times.size and times[j] == t:
+                    out.add((avar, j))
+    return frozenset(out)
 
 
 #: Display grids of at least this many samples are patched after a knot edit (below it a
@@ -374,6 +412,15 @@ class Document:
         """True for a keyframed shot avar that no ingredient drives (its knots can be edited)."""
         return (isinstance(self.shot.avars.get(avar), Spline)
                 and avar not in self._eval.applied)
+
+    def tangents_broken(self, avar: str, i: int) -> bool:
+        """True when knot ``i`` of ``avar`` has its tangents broken on purpose (each side
+        then moves alone, even while the two slopes are equal)."""
+        return (avar, i) in self._eval.state.broken
+
+    def broken_tangents(self) -> frozenset[tuple[str, int]]:
+        """Every ``(avar, knot index)`` whose tangents are broken on purpose."""
+        return self._eval.state.broken
 
     def sample(self, avars: Sequence[str], times: np.ndarray | Sequence[float]) -> np.ndarray:
         """Current values of ``avars`` at ``times``: shape ``(len(avars), len(times))``."""
@@ -500,6 +547,21 @@ class Document:
                 raise ValueError(f"{avar}: knot times must increase ({a.time:g} then {b.time:g})")
         self._commit(label or f"Edit {avar} knots", self.shot.with_avar(
             avar, spline.with_knots(knots)), self.recipe, structural=False)
+
+    def set_tangents_broken(self, keys: Iterable[tuple[str, int]], broken: bool,
+                            label: str | None = None) -> None:
+        """Break (``broken``) or unify the tangents of source knots ``keys``, one undo step
+        (or part of the open spin).  Only the mark changes: the slopes stay as they are
+        (unifying them is a knot edit).  The mark is the editor's: it is not saved."""
+        keys = [(str(a), i) for a, i in keys]
+        for avar, i in keys:
+            self._check_index(self._editable_spline(avar), avar, i)
+        marks = self._eval.state.broken
+        new = marks | frozenset(keys) if broken else marks - frozenset(keys)
+        n = len(keys)
+        what = f"{n} key{'' if n == 1 else 's'}"
+        self._commit(label or f"{'Break' if broken else 'Unify'} tangents of {what}",
+                     self.shot, self.recipe, structural=False, broken=new)
 
     def delete_knot(self, avar: str, i: int) -> None:
         """Remove source knot ``i``."""
@@ -718,7 +780,7 @@ class Document:
             return
         now = self._eval.state
         was = self.dirty
-        if not (now.shot == snap.state.shot and now.recipe == snap.state.recipe):
+        if not now.same(snap.state):
             self._push(_Step(session.label, snap.state, now, session._structural))
         self._finish_event(structural, self._changed_avars(snap, self._eval), ingredients, t0)
         self._emit_dirty_if_flipped(was)
@@ -898,15 +960,18 @@ class Document:
                 out.append(name)
         return tuple(out)
 
-    def _commit(self, label: str, shot: Shot, recipe: Recipe, *, structural: bool) -> None:
-        """Install ``(shot, recipe)`` as one undo step (or as part of the open spin)."""
+    def _commit(self, label: str, shot: Shot, recipe: Recipe, *, structural: bool,
+                broken: frozenset[tuple[str, int]] | None = None) -> None:
+        """Install ``(shot, recipe)`` as one undo step (or as part of the open spin); the
+        broken-tangent marks follow their knots (:func:`_carried_marks`) unless given."""
         t0 = _time.perf_counter()
         if isinstance(self._session, KnotDrag):
             self._require_no_session("edit")
         current = self._eval.state
-        if shot == current.shot and recipe == current.recipe:
+        state = _State(shot, recipe, _carried_marks(current, shot) if broken is None
+                       else broken)
+        if state.same(current):
             return
-        state = _State(shot, recipe)
         if self._session is not None:
             self._session_apply(self._session, state, structural, t0)
             return

@@ -145,13 +145,14 @@ class SavedFiles:
 
     @property
     def modified(self) -> bool:
-        """Unsaved changes: the document is dirty, or the shot or recipe differ from disk."""
-        return bool(self.document.dirty or self.shot_modified or self.recipe_modified)
+        """Unsaved changes: the shot or the recipe differs from disk (the editor's own state,
+        such as broken tangents, is never saved, so it alone is no unsaved change)."""
+        return bool(self.shot_modified or self.recipe_modified)
 
     def unsaved_parts(self) -> list[str]:
         """What a save prompt names: ``"the recipe"`` and/or ``"the shot's source curves"``."""
         parts = []
-        if self.recipe_modified or (self.document.dirty and not self.shot_modified):
+        if self.recipe_modified:
             parts.append("the recipe")
         if self.shot_modified:
             parts.append("the shot's source curves")
