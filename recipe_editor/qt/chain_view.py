@@ -52,6 +52,14 @@ _AXIS = {"x": 0, "y": 1, "z": 2}
 SKIN_OPACITY = 0.8
 #: Joints of no ingredient are drawn this much smaller than their radius on a skinned character.
 FAINT_SCALE = 0.5
+#: Joints selected in the Curves list (or picked here) are drawn in the selection accent.
+PICKED_COLOR = "#ffb028"
+#: A press and release within this many pixels is a click (a pick), not an orbit.
+CLICK_SLOP = 4.0
+#: Pixels around a joint's drawn sphere that still pick it, and the reach of a vertex of
+#: the skin (which picks the joint that moves it most).
+JOINT_PICK_PX = 6.0
+SKIN_PICK_PX = 5.0
 
 
 
@@ -138,6 +146,9 @@ class ChainView(QtWidgets.QWidget):
 
     #: A message for the status bar (the render process went away).
     message = QtCore.Signal(str)
+    #: A click picked a joint (its name; "" for none) with how to select it: ``"replace"``,
+    #: ``"add"`` (Shift) or ``"toggle"`` (Ctrl).
+    jointPicked = QtCore.Signal(str, str)
 
     def __init__(self, document: Document, parent: QtWidgets.QWidget | None = None) -> None:
         super().__init__(parent)
@@ -150,6 +161,9 @@ class ChainView(QtWidgets.QWidget):
         self.last_skin_ms = 0.0
         # The ingredient whose joints a skinned character highlights (None: every one).
         self._current: int | None = None
+        # Joints selected in the Curves list, drawn in the accent; where a click began.
+        self._picked: set[str] = set()
+        self._click_from: QtCore.QPointF | None = None
         self._doc: Document = document
         self._subscription: Subscription | None = None
         self._rig: Rig | None = None
@@ -389,7 +403,7 @@ class ChainView(QtWidgets.QWidget):
 
         sphere = pv.Sphere(radius=1.0, theta_resolution=16, phi_resolution=12)
         self._sphere_template = np.asarray(sphere.points, dtype=float)
-        colors = joint_role_colors(self._doc, rig, self._highlighted())
+        colors = self._joint_role_colors()
         self._sphere_radii = self._radii(colors)
         n_joints, per = len(rig.joints), sphere.n_points
         sphere_faces = np.asarray(sphere.faces).reshape(-1, 4)
@@ -453,13 +467,89 @@ class ChainView(QtWidgets.QWidget):
         joints = self._meshes.get("joints")
         if joints is None or self._rig is None:
             return
-        colors = joint_role_colors(self._doc, self._rig, self._highlighted())
+        colors = self._joint_role_colors()
         per = self._sphere_template.shape[0]
         joints.point_data["color"][:] = np.repeat(np.stack([_hex_rgb(c) for c in colors]), per, 0)
         self._sphere_radii = self._radii(colors)
         joints.point_data["color"].Modified()
         self._rgb_sent = False
         self._pose_stale = True
+
+    def _joint_role_colors(self) -> list[str]:
+        """The joints' colours by their roles in the recipe, the picked ones in the accent."""
+        assert self._rig is not None
+        colors = joint_role_colors(self._doc, self._rig, self._highlighted())
+        for j, joint in enumerate(self._rig.joints):
+            if joint.name in self._picked:
+                colors[j] = PICKED_COLOR
+        return colors
+
+    def set_picked(self, joints: list[str]) -> None:
+        """Draw ``joints`` (the Curves list's selection) in the selection accent."""
+        picked = set(joints)
+        if picked == self._picked:
+            return
+        self._picked = picked
+        if self._rig is not None:
+            self._recolor()
+            self._schedule()
+
+    def _project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Widget pixels ``(x, y)`` and depth (smaller is nearer) of world ``points`` as the
+        camera sees them."""
+        w, h = max(self.width(), 1), max(self.height(), 1)
+        m = self.plotter.camera.GetCompositeProjectionTransformMatrix(w / h, -1.0, 1.0)
+        mat = np.array([[m.GetElement(i, j) for j in range(4)] for i in range(4)])
+        hom = np.c_[np.asarray(points, dtype=float).reshape(-1, 3),
+                    np.ones(len(points))] @ mat.T
+        wcol = hom[:, 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ndc = hom[:, :3] / wcol[:, None]
+        ndc[wcol <= 0] = np.nan  # behind the camera
+        return (ndc[:, 0] + 1.0) * 0.5 * w, (1.0 - ndc[:, 1]) * 0.5 * h, ndc[:, 2]
+
+    def joint_view_pos(self, joint: str) -> QtCore.QPoint | None:
+        """The widget pixel where ``joint``'s centre is drawn now (None: no such joint, or
+        behind the camera)."""
+        if self._rig is None or joint not in self._rig.joint_names:
+            return None
+        j = self._rig.index(joint)
+        x, y, _ = self._project(self.joint_positions()[j:j + 1])
+        if not (np.isfinite(x[0]) and np.isfinite(y[0])):
+            return None
+        return QtCore.QPoint(round(float(x[0])), round(float(y[0])))
+
+    def joint_at(self, pos: QtCore.QPointF | QtCore.QPoint) -> str | None:
+        """The joint drawn under widget pixel ``pos``: a joint's sphere (the nearest to
+        the camera when several are), else on a skinned character the joint that moves
+        the skin's vertex there the most; None over empty space."""
+        rig = self._rig
+        if self._pose_stale:
+            self._update_pose()
+        if rig is None or not len(self._positions):
+            return None
+        px, py = float(QtCore.QPointF(pos).x()), float(QtCore.QPointF(pos).y())
+        x, y, depth = self._project(self._positions)
+        cam = self.plotter.camera
+        eye = np.asarray(cam.position, dtype=float)
+        dist = np.linalg.norm(self._positions - eye, axis=1)
+        view = math.tan(math.radians(cam.view_angle) / 2.0) * 2.0
+        radius_px = self._sphere_radii / np.maximum(dist * view, 1e-12) * self.height()
+        d = np.hypot(x - px, y - py)
+        drawn = self._sphere_radii > 0
+        hit = drawn & (d <= radius_px + JOINT_PICK_PX)
+        if hit.any():
+            j = int(np.nanargmin(np.where(hit, depth, np.inf)))
+            return rig.joints[j].name
+        skin, mesh = rig.skin, self._meshes.get("skin")
+        if skin is not None and mesh is not None:
+            sx, sy, sdepth = self._project(np.asarray(mesh.points))
+            near = np.hypot(sx - px, sy - py) <= SKIN_PICK_PX
+            if near.any():
+                v = int(np.nanargmin(np.where(near, sdepth, np.inf)))
+                bind = int(skin.influences[v, int(np.argmax(skin.weights[v]))])
+                return rig.joints[int(skin.bind_joints[bind])].name
+        return None
 
     def _radii(self, colors: list[str]) -> np.ndarray:
         """Sphere radius per joint: sources larger; on a skinned character the joints of no
@@ -539,7 +629,9 @@ class ChainView(QtWidgets.QWidget):
         direction /= np.linalg.norm(direction)
         view_angle = 30.0
         # Tight enough that the chain reads at a glance; an extreme pose may touch the edge.
-        distance = 0.36 * extent / math.tan(math.radians(view_angle / 2))
+        # A followed character is framed on one pose, which its next poses leave: more room.
+        fill = 0.5 if self.follow else 0.36
+        distance = fill * extent / math.tan(math.radians(view_angle / 2))
         return floor, (center + distance * direction, center, up, view_angle)
 
     # -- pose ----------------------------------------------------------------------
@@ -846,6 +938,8 @@ class ChainView(QtWidgets.QWidget):
         if names is None or self._closed:
             super().mousePressEvent(event)
             return
+        self._click_from = (event.position() if event.button() == QtCore.Qt.MouseButton.LeftButton
+                            else None)
         self._forward(event)
         getattr(self._iren, names[0])()
         event.accept()
@@ -859,11 +953,21 @@ class ChainView(QtWidgets.QWidget):
         getattr(self._iren, names[1])()
         self._render_soon()
         event.accept()
+        if event.button() == QtCore.Qt.MouseButton.LeftButton and self._click_from is not None:
+            self._click_from = None
+            mods = event.modifiers()
+            mode = ("toggle" if mods & QtCore.Qt.KeyboardModifier.ControlModifier else
+                    "add" if mods & QtCore.Qt.KeyboardModifier.ShiftModifier else "replace")
+            self.jointPicked.emit(self.joint_at(event.position()) or "", mode)
 
     def mouseMoveEvent(self, event: QtGui.QMouseEvent) -> None:
         if self._closed or not event.buttons():
             super().mouseMoveEvent(event)
             return
+        start = self._click_from
+        if start is not None and math.hypot(event.position().x() - start.x(),
+                                            event.position().y() - start.y()) > CLICK_SLOP:
+            self._click_from = None  # an orbit, not a click
         self._forward(event)
         self._iren.MouseMoveEvent()
         self._render_soon()

@@ -22,23 +22,22 @@ from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QKeyEvent, QTransform
 from PySide6.QtWidgets import (
     QHBoxLayout,
-    QLabel,
-    QListWidget,
-    QListWidgetItem,
     QMenu,
     QSplitter,
     QVBoxLayout,
     QWidget,
 )
 
-from recipe_editor.core.shot import Avar
+from recipe_editor.core.shot import Avar, BakedAvar
 from recipe_editor.core.ts import Interp, Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, StructureChanged
+from recipe_editor.model.hierarchy import avar_groups, channel_of, joint_of, static_avars
 from recipe_editor.qt import theme
 from recipe_editor.qt.curve_fields import KeyFields, source_knots
 from recipe_editor.qt.curve_interaction import PICK_RADIUS, CurveInteraction
-from recipe_editor.qt.curve_items import CurveItem, Markers, PlotWidget, swatch
+from recipe_editor.qt.curve_items import CurveItem, Markers, PlotWidget
+from recipe_editor.qt.curve_list import CurveList
 from recipe_editor.qt.key_commands import KeyCommands
 
 __all__ = ["PICK_RADIUS", "CurveEditor"]
@@ -55,10 +54,35 @@ _NUDGES = {Qt.Key.Key_Left: (-1.0, 0.0), Qt.Key.Key_Right: (1.0, 0.0),
            Qt.Key.Key_Up: (0.0, 1.0), Qt.Key.Key_Down: (0.0, -1.0)}
 #: On-screen length of a tangent handle, pixels.
 TANGENT_PIXELS = 50.0
+#: Selected keys beyond this many show the primary key's tangent handles alone.
+MAX_HANDLE_KEYS = 100
 #: Upper bound on samples per curve, whatever the zoom.
 MAX_SAMPLES = 4000
 
-_ROLE_AVAR = Qt.ItemDataRole.UserRole
+#: Hue of a curve drawn beside the recipe's, by the axis of its channel (Maya's x red,
+#: y green, z blue); other channels are amber.
+_AXIS_HUES = {"x": 0.0, "y": 110.0, "z": 215.0}
+_OTHER_HUE = 40.0
+
+
+def channel_colors(avars: list[str]) -> list[QColor]:
+    """Pen colours for curves drawn beside the recipe's: the hue of each channel's axis,
+    from bright on the first joint to darker down the joints that share the channel."""
+    by_channel: dict[str, list[int]] = {}
+    for i, avar in enumerate(avars):
+        by_channel.setdefault(channel_of(avar), []).append(i)
+    out = [QColor()] * len(avars)
+    for channel, rows in by_channel.items():
+        hue = _AXIS_HUES.get(channel[-1:], _OTHER_HUE) if len(channel) == 2 else _OTHER_HUE
+        sat = 0.55 if channel.startswith("t") else 0.7
+        for k, i in enumerate(rows):
+            f = k / (len(rows) - 1) if len(rows) > 1 else 0.0
+            out[i] = QColor.fromHsvF(hue / 360.0, sat, 0.98 - 0.4 * f)
+    return out
+
+
+#: A tangent handle: ``(avar, knot index, "pre" | "post")``.
+Handle = tuple[str, int, str]
 
 
 class CurveEditor(QWidget):
@@ -74,6 +98,10 @@ class CurveEditor(QWidget):
     hovered = Signal(str)
     #: The selected curve changed: its avar, or "" for none.
     curveSelected = Signal(str)
+    #: The Curves list's selection changed: the joints it selects (for the 3D view).
+    jointsSelected = Signal(list)
+    #: "Extract Recipe from Selection" in the Curves list's menu.
+    extractRequested = Signal()
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -91,8 +119,11 @@ class CurveEditor(QWidget):
         #: Where scaling pivots in time: ``"frame"`` (the current frame) or ``"first"`` (the
         #: selection's first key).  The value pivot is the first selected key's value.
         self.pivot = "frame"
-        self._broken: set[tuple[str, float]] = set()
         self._hidden: set[str] = set()
+        # Curves drawn beside the recipe's: the Curves list's selection, and rows ticked by hand.
+        self._picked: list[str] = []
+        self._pinned: set[str] = set()
+        self._static: set[str] = set()
         self._curves: dict[str, CurveItem] = {}
         self._knots: dict[str, Markers] = {}
         self._colors: dict[str, QColor] = {}
@@ -142,7 +173,7 @@ class CurveEditor(QWidget):
             item.setZValue(z)
         for item in (self._selected_knot_item, self._tangent_lines, self._tangent_ends):
             self.plot_item.addItem(item, ignoreBounds=True)
-        self._tangent_points: dict[str, tuple[float, float]] = {}
+        self._tangent_points: dict[Handle, tuple[float, float]] = {}
         # The grid as two plain line items: pyqtgraph's axis-drawn grid costs several times
         # more per repaint, and the plot repaints on every drag event.
         self._grid_major = pg.PlotCurveItem(pen=pg.mkPen(theme.GRID, width=1), connect="pairs",
@@ -153,29 +184,14 @@ class CurveEditor(QWidget):
             item.setZValue(z)
             self.plot_item.addItem(item, ignoreBounds=True)
 
-        self.legend = QListWidget(self)
-        self.legend.setObjectName("curveList")
-        self.legend.setToolTip("Curves shown in the editor: untick to hide one; right-click "
-                               "to isolate the selected curves or show all")
-        self.legend.setSelectionMode(QListWidget.SelectionMode.ExtendedSelection)
-        self.legend.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+        self.curve_list = CurveList(self)
+        #: The list's tree of joints and avars, and its title.
+        self.legend = self.curve_list.tree
+        self.legend_title = self.curve_list.title
+        self.curve_list.selectionChanged.connect(self._on_list_selection)
+        self.curve_list.checkChanged.connect(self._on_list_check)
         self.legend.customContextMenuRequested.connect(self._legend_menu)
-        self.legend.itemSelectionChanged.connect(self._on_legend_selection)
-        self.legend.setUniformItemSizes(True)
-        theme.show_check_boxes(self.legend)
-        self.legend.itemChanged.connect(self._on_legend_item)
         self.legend.installEventFilter(self)
-
-        left = QWidget(self)
-        lay = QVBoxLayout(left)
-        lay.setContentsMargins(0, 0, 0, 0)
-        lay.setSpacing(2)
-        self.legend_title = QLabel("Curves", left)
-        self.legend_title.setObjectName("curveListTitle")
-        self.legend_title.setWordWrap(True)
-        self.legend_title.setStyleSheet("color: #9a9a9a; padding: 2px 4px;")
-        lay.addWidget(self.legend_title)
-        lay.addWidget(self.legend)
         self.fields = KeyFields(document, self.selected_knot, lambda: self.dragging, self)
         self.fields.message.connect(self.message)
         self.key_time, self.key_value = self.fields.key_time, self.fields.key_value
@@ -188,10 +204,10 @@ class CurveEditor(QWidget):
 
         splitter = QSplitter(Qt.Orientation.Horizontal, self)
         splitter.setObjectName("curveSplitter")
-        splitter.addWidget(left)
+        splitter.addWidget(self.curve_list)
         splitter.addWidget(right)
         splitter.setStretchFactor(1, 1)
-        splitter.setSizes([170, 900])
+        splitter.setSizes([200, 900])
         self.splitter = splitter
         outer = QHBoxLayout(self)
         outer.setContentsMargins(0, 0, 0, 0)
@@ -219,7 +235,9 @@ class CurveEditor(QWidget):
         self.destroyed.connect(subscription.disconnect)
         self.view_box.setRange(xRange=(float(document.shot.start), float(document.shot.end)),
                                padding=0.04)
+        self._refresh_static()
         self._rebuild()
+        self._pick_something()
         self.frame_all()
 
     # ----------------------------------------------------------------- public
@@ -239,14 +257,16 @@ class CurveEditor(QWidget):
         self._rebuild()
 
     def selected_source(self) -> str | None:
-        """The avar a double-click adds knots to: the selected knot's, else the ingredient's."""
+        """The avar a double-click adds knots to: the selected knot's, else the selected
+        curve when it has keys, else the ingredient's source, else the first curve drawn
+        with keys."""
         if self._selected is not None:
             return self._selected[0]
         if self._selected_curve is not None and self.document.is_editable(self._selected_curve):
             return self._selected_curve
         if self._ingredient is not None:
             return self.document.recipe.ingredients[self._ingredient].source
-        return self._sources[0] if self._sources else None
+        return next(iter(self._knots), None)
 
     def selected_knot(self) -> tuple[str, int] | None:
         """``(avar, knot index)`` of the selected knot, or None."""
@@ -296,11 +316,7 @@ class CurveEditor(QWidget):
             return
         self._selected_curve = avar
         self._restyle()
-        self.legend.blockSignals(True)
-        for row in range(self.legend.count()):
-            item = self.legend.item(row)
-            item.setSelected(item.data(_ROLE_AVAR) == avar)
-        self.legend.blockSignals(False)
+        self.curve_list.set_current(avar)
         self.curveSelected.emit(avar or "")
 
     def highlight_curves(self, avars: Iterable[str]) -> None:
@@ -320,7 +336,7 @@ class CurveEditor(QWidget):
         chosen = set(self._highlighted) | {a for a, _ in self._keys}
         if self._selected_curve is not None:
             chosen.add(self._selected_curve)
-        chosen |= {it.data(_ROLE_AVAR) for it in self.legend.selectedItems()}
+        chosen |= set(self.curve_list.selected_avars()) & set(self._curves)
         if not chosen:
             self.message.emit("select a curve (click it, or pick it in the Curves list) first")
             return False
@@ -353,15 +369,13 @@ class CurveEditor(QWidget):
 
     def is_curve_visible(self, avar: str) -> bool:
         """Whether ``avar``'s curve is drawn."""
-        return self._curves[avar].isVisible()
+        item = self._curves.get(avar)
+        return item is not None and item.isVisible()
 
     def set_curve_visible(self, avar: str, visible: bool) -> None:
-        """Show or hide ``avar`` (kept across rebuilds); ticks its legend entry."""
-        for row in range(self.legend.count()):
-            item = self.legend.item(row)
-            if item.data(_ROLE_AVAR) == avar:
-                item.setCheckState(Qt.CheckState.Checked if visible else Qt.CheckState.Unchecked)
-                return
+        """Draw ``avar``'s curve or hide it (remembered across rebuilds), as its tick in the
+        Curves list does."""
+        self._on_list_check(avar, visible)
 
     def view_to_viewport(self, time: float, value: float) -> QPoint:
         """Viewport pixel of the view point ``(time, value)`` (what a mouse event needs)."""
@@ -377,9 +391,12 @@ class CurveEditor(QWidget):
         k = source_knots(self.document, avar)[index]
         return self.view_to_viewport(k.time, k.value)
 
-    def tangent_viewport_pos(self, side: str) -> QPoint | None:
-        """Viewport pixel of the selected knot's ``"pre"`` / ``"post"`` tangent handle."""
-        p = self._tangent_points.get(side)
+    def tangent_viewport_pos(self, side: str,
+                             key: tuple[str, int] | None = None) -> QPoint | None:
+        """Viewport pixel of the ``"pre"`` / ``"post"`` tangent handle of selected key
+        ``key`` (default: the primary key), or None when it shows none."""
+        key = key if key is not None else self._selected
+        p = None if key is None else self._tangent_points.get((*key, side))
         return None if p is None else self.view_to_viewport(*p)
 
     @property
@@ -391,8 +408,9 @@ class CurveEditor(QWidget):
         """The knot markers of every editable source shown, by avar."""
         return self._knots
 
-    def tangent_points(self) -> dict[str, tuple[float, float]]:
-        """View positions of the selected knot's ``"pre"`` / ``"post"`` tangent handles."""
+    def tangent_points(self) -> dict[Handle, tuple[float, float]]:
+        """View positions of the tangent handles shown, by ``(avar, index, side)``: both
+        sides of every selected key (of the primary key alone past ``MAX_HANDLE_KEYS``)."""
         return self._tangent_points
 
     def show_source_of(self, avar: str) -> None:
@@ -436,7 +454,23 @@ class CurveEditor(QWidget):
         """A: fit the view to every visible curve and the shot's frame range."""
         self._frame_curves([a for a in self._curves if self._curves[a].isVisible()])
 
-    def _frame_curves(self, shown: list[str]) -> None:
+    def frame_values(self) -> None:
+        """Fit the value axis to every visible curve, keeping the time range."""
+        self._frame_curves([a for a in self._curves if self._curves[a].isVisible()],
+                           keep_time=True)
+
+    def _any_curve_in_view(self) -> bool:
+        """Some visible curve has a sample inside the view (or none is drawn)."""
+        (x0, x1), (y0, y1) = self.view_box.viewRange()
+        shown = [item for item in self._curves.values() if item.isVisible()]
+        for item in shown:
+            x, y = item.getData()
+            inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+            if inside.any():
+                return True
+        return not shown
+
+    def _frame_curves(self, shown: list[str], *, keep_time: bool = False) -> None:
         shot = self.document.shot
         x0, x1 = float(shot.start), float(shot.end)
         lo, hi = -1.0, 1.0
@@ -447,6 +481,9 @@ class CurveEditor(QWidget):
                 lo, hi = float(np.nanmin(ys)), float(np.nanmax(ys))
         if not hi > lo:
             lo, hi = lo - 1.0, hi + 1.0
+        if keep_time:
+            self.view_box.setRange(yRange=(lo, hi), padding=0.04)
+            return
         self.view_box.setRange(xRange=(x0, x1), yRange=(lo, hi), padding=0.04)
 
     def cancel_drag(self) -> bool:
@@ -455,7 +492,8 @@ class CurveEditor(QWidget):
 
     # ---------------------------------------------------------------- building
     def _rebuild(self) -> None:
-        """Recreate every curve item (only on structure / document changes)."""
+        """Recreate every curve item (on structure and document changes, another ingredient,
+        another selection in the Curves list)."""
         doc = self.document
         for item in list(self._curves.values()) + list(self._knots.values()):
             self.plot_item.removeItem(item)
@@ -471,29 +509,29 @@ class CurveEditor(QWidget):
         for ing in ingredients:
             if ing.source in doc.shot.avars and ing.source not in sources:
                 sources.append(ing.source)
-        if not sources and doc.shot.avars:
-            sources.append(next(iter(doc.shot.avars)))
         if active_source is None and sources:
             active_source = sources[0]
         targets = ([t.avar for t in ingredients[self._ingredient].targets]
                    if self._ingredient is not None else [])
         self._sources, self._targets = sources, targets
-        self._keys = {k for k in self._keys if k[0] in sources}
-        if self._selected is not None and self._selected[0] not in sources:
-            self._selected = None
+        names = set(doc.avar_names())
+        recipe = set(sources) | set(targets)
+        extras = [a for a in dict.fromkeys([*self._picked, *sorted(self._pinned)])
+                  if a in names and a not in recipe]
 
         for avar in sources:
             active = avar == active_source
             color = theme.SOURCE_CURVE if active else theme.OTHER_SOURCE_CURVE
             self._add_curve(avar, color, z=30 if active else 10)
-            if doc.is_editable(avar):
-                knots = Markers(7 if active else 5, "s", pg.mkPen(color, width=1),
-                                 pg.mkBrush(theme.KNOT))
-                knots.setZValue(31 if active else 11)
-                self.plot_item.addItem(knots)
-                self._knots[avar] = knots
+            self._add_knots(avar, color, 7 if active else 5, z=31 if active else 11)
         for i, avar in enumerate(targets):
             self._add_curve(avar, theme.ramp_color(i, len(targets)), z=20)
+        for avar, color in zip(extras, channel_colors(extras), strict=True):
+            self._add_curve(avar, color, z=15)
+            self._add_knots(avar, color, 6, z=16)
+        self._keys = {k for k in self._keys if k[0] in self._knots}
+        if self._selected is not None and self._selected not in self._keys:
+            self._selected = None
 
         self._fill_legend(active_source)
         if self._selected_curve not in self._curves:
@@ -513,46 +551,107 @@ class CurveEditor(QWidget):
         self._curves[avar] = item
         self._colors[avar] = QColor(color)
 
-    def _fill_legend(self, active_source: str | None) -> None:
-        if self._targets and active_source is not None:
-            self.legend_title.setText(f"Curves · targets driven by {active_source}")
-        else:
-            self.legend_title.setText("Curves")
-        self.legend.blockSignals(True)
-        self.legend.clear()
-        for avar in self._curves:
-            role = "source" if avar in self._sources else "target"
-            item = QListWidgetItem(swatch(self._colors[avar]), avar)
-            item.setToolTip(f"{avar}: {self.describe(avar)}")
-            item.setData(_ROLE_AVAR, avar)
-            item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
-            item.setCheckState(Qt.CheckState.Unchecked if avar in self._hidden
-                               else Qt.CheckState.Checked)
-            if role == "source":
-                f = item.font()
-                f.setBold(avar == active_source)
-                item.setFont(f)
-            self.legend.addItem(item)
-        self.legend.blockSignals(False)
+    def _add_knots(self, avar: str, color: QColor, size: float, z: float) -> None:
+        """Knot markers on ``avar`` when its keys can be edited (a keyframed avar no
+        ingredient drives)."""
+        if not self.document.is_editable(avar):
+            return
+        knots = Markers(size, "s", pg.mkPen(color, width=1), pg.mkBrush(theme.KNOT))
+        knots.setZValue(z)
+        self.plot_item.addItem(knots)
+        self._knots[avar] = knots
 
-    def _on_legend_item(self, item: QListWidgetItem) -> None:
-        avar = item.data(_ROLE_AVAR)
-        if item.checkState() == Qt.CheckState.Checked:
+    def _refresh_static(self, avars: Iterable[str] | None = None) -> None:
+        """Find which avars do not move over the shot (all of them, or ``avars``)."""
+        doc = self.document
+        names = list(doc.avar_names()) if avars is None else [
+            a for a in avars if a in set(doc.avar_names())]
+        if not names:
+            return
+        values = doc.sample(names, doc.shot.frames())
+        found = static_avars(names, values, doc.rig)
+        self._static = (found if avars is None
+                        else (self._static - set(names)) | found)
+
+    def _fill_legend(self, active_source: str | None) -> None:
+        doc = self.document
+        self.curve_list.set_avars(avar_groups(doc.avar_names(), doc.rig), self._static)
+        tips = {a: f"{a}: {self.describe(a)}" for a in self.curve_list.avars()}
+        self.curve_list.show_rows(self._drawn_colors(), bold=active_source, tips=tips)
+
+    def _drawn_colors(self) -> dict[str, QColor]:
+        return {a: self._colors[a] for a, item in self._curves.items() if self._shows(a)}
+
+    def _shows(self, avar: str) -> bool:
+        return avar not in self._hidden and (self._solo is None or avar in self._solo)
+
+    def _pick_something(self) -> None:
+        """With no recipe curve to show, select the first joint that moves in the Curves
+        list, so the shot's animation is on screen from the start."""
+        if self._curves or self._picked:
+            return
+        for joint in self.curve_list.joints():
+            if any(a not in self._static for a in self.curve_list.listed(joint)):
+                self.curve_list.select(joints=[joint])
+                return
+
+    def _on_list_selection(self) -> None:
+        picked = self.curve_list.selected_avars()
+        if picked != self._picked:
+            self._picked = picked
+            self._rebuild()
+            # The curves just chosen are what the animator wants to see: fit their values.
+            self.frame_values()
+        rows = self.curve_list.selected_avar_rows()
+        if len(rows) == 1 and not self.curve_list.selected_joints():
+            self.select_curve(rows[0])
+        self.jointsSelected.emit(self.selected_joints())
+
+    def selected_joints(self) -> list[str]:
+        """The joints the Curves list selects: its joint rows and its avar rows' joints."""
+        joints = self.curve_list.selected_joints()
+        joints += [joint_of(a) for a in self.curve_list.selected_avar_rows()]
+        return list(dict.fromkeys(joints))
+
+    def pick_joint(self, joint: str, mode: str = "replace") -> None:
+        """Select ``joint`` in the Curves list (``mode``: ``"replace"``, ``"add"``,
+        ``"toggle"``; an empty name with ``"replace"`` clears the selection): its curves
+        are drawn."""
+        if joint:
+            self.curve_list.select(joints=[joint], mode=mode)
+        elif mode == "replace":
+            self.curve_list.clear_selection()
+
+    def _on_list_check(self, avar: str, checked: bool) -> None:
+        if checked:
             self._hidden.discard(avar)
+            if avar not in self._curves:
+                self._pinned.add(avar)
+                self._rebuild()
+                return
         else:
             self._hidden.add(avar)
+            self._pinned.discard(avar)
         self._apply_visibility()
 
     def _apply_visibility(self) -> None:
-        """Draw what the legend ticks and an isolate allows; drop hidden keys' selection."""
+        """Draw what the Curves list ticks and an isolate allows; drop hidden keys'
+        selection."""
         for avar, item in self._curves.items():
-            visible = avar not in self._hidden and (self._solo is None or avar in self._solo)
+            visible = self._shows(avar)
             item.setVisible(visible)
             if avar in self._knots:
                 self._knots[avar].setVisible(visible)
+        self.curve_list.show_rows(self._drawn_colors(), bold=self._active_source())
         keys = {k for k in self._keys if self._curves[k[0]].isVisible()}
         if keys != self._keys:
             self.set_key_selection(keys, self._selected)
+
+    def _active_source(self) -> str | None:
+        ingredients = self.document.recipe.ingredients
+        if self._ingredient is not None and self._ingredient < len(ingredients):
+            return ingredients[self._ingredient].source
+        return self._sources[0] if self._sources else None
 
     def _restyle(self) -> None:
         """The selected curve and the highlighted targets drawn 2 px wide, the rest 1 px."""
@@ -566,22 +665,66 @@ class CurveEditor(QWidget):
         menu = QMenu(self.legend)
         menu.addAction("Isolate Selected Curves", self.isolate_selected)
         menu.addAction("Show All Curves", self.show_all_curves)
+        menu.addSeparator()
+        extract = menu.addAction("Extract Recipe from Selection…", self.extractRequested.emit)
+        extract.setEnabled(self.extraction_selection() is not None)
+        menu.addSeparator()
+        static = menu.addAction("Show Static Channels")
+        static.setCheckable(True)
+        static.setChecked(self.curve_list.static_box.isChecked())
+        static.toggled.connect(self.curve_list.static_box.setChecked)
         menu.exec(self.legend.viewport().mapToGlobal(pos))
 
-    def _on_legend_selection(self) -> None:
-        items = self.legend.selectedItems()
-        if len(items) == 1:
-            self.select_curve(items[0].data(_ROLE_AVAR))
+    def extraction_selection(self) -> tuple[str, list[str]] | None:
+        """The source and targets the Curves list's selection gives extraction, or None
+        without a source and a target: the selected rows in the list's (hierarchy) order,
+        the first the source; a selected joint (a chain of them) gives the channel that
+        moves most on the first joint (a rotation, when one moves), and that channel on
+        each other joint."""
+        picked = self.curve_list.selected_rows()
+        if not picked:
+            return None
+        kind, first = picked[0]
+        source = first if kind == "avar" else self._most_moving(first)
+        if source is None:
+            return None
+        channel = channel_of(source)
+        known = set(self.curve_list.avars())
+        targets = []
+        for kind, name in picked[1:]:
+            avar = name if kind == "avar" else f"{name}.{channel}"
+            if avar in known and avar != source and avar not in targets:
+                targets.append(avar)
+        return (source, targets) if targets else None
+
+    def _most_moving(self, joint: str) -> str | None:
+        avars = self.curve_list.listed(joint) or [
+            a for a in self.curve_list.avars() if joint_of(a) == joint]
+        if not avars:
+            return None
+        rotations = [a for a in avars if channel_of(a).startswith("r")
+                     and a not in self._static]
+        avars = rotations or avars
+        values = self.document.sample(avars, self.document.shot.frames())
+        span = np.ptp(values, axis=1) if values.size else np.zeros(len(avars))
+        return avars[int(np.argmax(span))]
 
     def describe(self, avar: str) -> str:
-        """What ``avar`` is: "source of tail", "driven by root.rz (tail)", ..."""
-        for ing in self.document.recipe.ingredients:
+        """What ``avar`` is: "source of tail: keys editable", "driven by root.rz (tail)",
+        "baked: 33 samples, no keys to edit", and "static" when it does not move."""
+        doc = self.document
+        still = ", static" if avar in self._static else ""
+        for ing in doc.recipe.ingredients:
             if any(t.avar == avar for t in ing.targets):
-                return f"driven by {ing.source} ({ing.name})"
-        users = [ing.name for ing in self.document.recipe.ingredients if ing.source == avar]
+                return f"driven by {ing.source} ({ing.name}){still}"
+        curve = doc.shot.avars.get(avar)
+        keys = ("keys editable" if doc.is_editable(avar) else
+                f"baked: {curve.times.size} samples, no keys to edit"
+                if isinstance(curve, BakedAvar) else "not editable")
+        users = [ing.name for ing in doc.recipe.ingredients if ing.source == avar]
         if users:
-            return f"source of {', '.join(users)}: keys editable"
-        return "keys editable" if self.document.is_editable(avar) else "not editable"
+            return f"source of {', '.join(users)}: {keys}{still}"
+        return keys + still
 
     # --------------------------------------------------------------- sampling
     def _wanted_density(self) -> float:
@@ -623,7 +766,7 @@ class CurveEditor(QWidget):
     def _on_range_changed(self) -> None:
         self._update_grid()
         self._resample_timer.start()
-        if self._selected is not None:
+        if self._keys:
             self._update_tangents()
 
     def _resample_if_needed(self) -> None:
@@ -681,12 +824,13 @@ class CurveEditor(QWidget):
 
     def _on_structure(self, _: StructureChanged) -> None:
         self._rebuild()
+        if not self._any_curve_in_view():
+            self.frame_values()
 
     def _on_document(self) -> None:
         if self.dragging:
             self.interaction.end()
         self._selected, self._keys, self._selected_curve, self._solo = None, set(), None, None
-        self._broken.clear()
         if self._ingredient is None and self.document.recipe.ingredients:
             self._ingredient = 0
         self._rebuild()
@@ -718,34 +862,35 @@ class CurveEditor(QWidget):
         self._update_tangents()
 
     def _update_tangents(self) -> None:
-        if self._selected is None:
-            return
-        avar, i = self._selected
-        knots = source_knots(self.document, avar)
-        k = knots[i]
+        keys = sorted(self._keys) if len(self._keys) <= MAX_HANDLE_KEYS else (
+            [self._selected] if self._selected is not None else [])
         # Handles of a fixed on-screen length (as Maya draws them): grabbable at any zoom.
         tr = self.viewport_transform()
         sx, sy = tr.m11(), tr.m22()
-        pts: dict[str, tuple[float, float]] = {}
-
-        def handle(sign: float, slope: float, value: float) -> tuple[float, float]:
-            px, py = sx, slope * sy
-            norm = math.hypot(px, py) or 1.0
-            dt = sign * TANGENT_PIXELS / norm
-            return k.time + dt, value + slope * dt
-
-        if i > 0 and knots[i - 1].next_interp == Interp.CURVE:
-            pts["pre"] = handle(-1.0, k.pre_tan_slope, k.left_value)
-        if i < len(knots) - 1 and k.next_interp == Interp.CURVE:
-            pts["post"] = handle(1.0, k.post_tan_slope, k.value)
-        self._tangent_points = pts
+        pts: dict[Handle, tuple[float, float]] = {}
         xs: list[float] = []
         ys: list[float] = []
-        for side, (tx, ty) in pts.items():
-            xs += [k.time, tx]
-            ys += [k.left_value if side == "pre" else k.value, ty]
+        knots: tuple[Knot, ...] = ()
+        last = ""
+        for avar, i in keys:
+            if avar != last:
+                knots, last = source_knots(self.document, avar), avar
+            k = knots[i]
+            sides = []
+            if i > 0 and knots[i - 1].next_interp == Interp.CURVE:
+                sides.append(("pre", -1.0, k.pre_tan_slope, k.left_value))
+            if i < len(knots) - 1 and k.next_interp == Interp.CURVE:
+                sides.append(("post", 1.0, k.post_tan_slope, k.value))
+            for side, sign, slope, value in sides:
+                norm = math.hypot(sx, slope * sy) or 1.0
+                dt = sign * TANGENT_PIXELS / norm
+                end = (k.time + dt, value + slope * dt)
+                pts[(avar, i, side)] = end
+                xs += [k.time, end[0]]
+                ys += [value, end[1]]
+        self._tangent_points = pts
         self._tangent_lines.setData(np.array(xs), np.array(ys))
-        self._tangent_ends.setData([p[0] for p in pts.values()], [p[1] for p in pts.values()])
+        self._tangent_ends.setData(xs[1::2], ys[1::2])
 
     # --------------------------------------------------------- picking, selecting
     def curve_at(self, pos: QPointF) -> str | None:
@@ -824,17 +969,10 @@ class CurveEditor(QWidget):
         return t, first.value
 
     def is_broken(self, avar: str, i: int) -> bool:
-        """A knot whose tangent sides move apart: broken on purpose, or already different."""
+        """A knot whose tangent sides move apart: broken on purpose (Key > Break Tangents,
+        the document's mark), or already different."""
         k = source_knots(self.document, avar)[i]
-        return k.pre_tan_slope != k.post_tan_slope or (avar, k.time) in self._broken
-
-    def set_broken(self, avar: str, i: int, broken: bool) -> None:
-        """Mark knot ``i`` of ``avar`` broken (its sides move apart) or not."""
-        t = source_knots(self.document, avar)[i].time
-        if broken:
-            self._broken.add((avar, t))
-        else:
-            self._broken.discard((avar, t))
+        return k.pre_tan_slope != k.post_tan_slope or self.document.tangents_broken(avar, i)
 
     def default_width(self, avar: str, i: int, side: str) -> float:
         """A third of the segment on ``side`` of knot ``i`` (for a zero-width tangent)."""

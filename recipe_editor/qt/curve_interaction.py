@@ -34,6 +34,8 @@ if TYPE_CHECKING:
 
 #: Pixels within which a press picks a knot, a tangent handle, a curve or the frame cursor.
 PICK_RADIUS = 7.0
+#: A key under the mouse wins over a tangent handle unless the handle is this much nearer.
+HANDLE_MARGIN = 2.0
 #: Pixels the mouse must travel before a press on empty space becomes a marquee.
 MARQUEE_THRESHOLD = 3.0
 
@@ -48,7 +50,8 @@ MOUSE_BINDINGS: tuple[tuple[str, str], ...] = (
     ("Shift + drag", "move along one axis only"),
     ("R, then drag a selected key", "scale the selection about the pivot (W: move again)"),
     ("Escape / right-click during a drag", "cancel the drag"),
-    ("Drag a tangent handle", "change that side's slope (broken tangents move alone)"),
+    ("Drag a tangent handle (any selected key)",
+     "change that side's slope (broken tangents move alone)"),
     ("Double-click empty space", "add a key to the selected source at the cursor"),
     ("Shift + double-click", "add a key on the curve (its shape does not change)"),
     ("Double-click a target curve", "select its ingredient (targets have no keys)"),
@@ -60,6 +63,7 @@ MOUSE_BINDINGS: tuple[tuple[str, str], ...] = (
 
 PressKind = Literal["keys", "tangent", "cursor", "marquee"]
 Key = tuple[str, int]
+Handle = tuple[str, int, str]
 
 
 @dataclass
@@ -173,22 +177,23 @@ class CurveInteraction(QObject):
                 best = (float(d2[j]), avar, j)
         return None if best is None else (best[1], best[2])
 
-    def hit_tangent(self, pos: QPointF) -> str | None:
-        """``"pre"`` / ``"post"`` when ``pos`` is on the selected key's tangent handle."""
-        tr = self.editor.viewport_transform()
-        for side, (tx, ty) in self.editor.tangent_points().items():
-            p = tr.map(QPointF(tx, ty))
-            if (p.x() - pos.x()) ** 2 + (p.y() - pos.y()) ** 2 <= PICK_RADIUS**2:
-                return side
-        return None
+    def hit_tangent(self, pos: QPointF) -> Handle | None:
+        """The tangent handle ``(avar, index, side)`` of a selected key nearest viewport
+        ``pos`` within the pick radius, if any."""
+        best: tuple[float, Handle] | None = None
+        for handle in self.editor.tangent_points():
+            d = self._pixels_to_handle(pos, handle)
+            if d <= PICK_RADIUS and (best is None or d < best[0]):
+                best = (d, handle)
+        return None if best is None else best[1]
 
     def _pixels_to_key(self, pos: QPointF, key: Key) -> float:
         k = source_knots(self.editor.document, key[0])[key[1]]
         p = self.editor.viewport_transform().map(QPointF(k.time, k.value))
         return math.hypot(p.x() - pos.x(), p.y() - pos.y())
 
-    def _pixels_to_handle(self, pos: QPointF, side: str) -> float:
-        tx, ty = self.editor.tangent_points()[side]
+    def _pixels_to_handle(self, pos: QPointF, handle: Handle) -> float:
+        tx, ty = self.editor.tangent_points()[handle]
         p = self.editor.viewport_transform().map(QPointF(tx, ty))
         return math.hypot(p.x() - pos.x(), p.y() - pos.y())
 
@@ -246,17 +251,18 @@ class CurveInteraction(QObject):
             return False
         editor.plot.setFocus(Qt.FocusReason.MouseFocusReason)
         t, v = editor.viewport_to_view(pos)
-        side = self.hit_tangent(pos)
-        primary = editor.selected_knot()
+        handle = self.hit_tangent(pos)
         key = self.hit_key(pos)
-        # A handle lying over another key: the nearer of the two wins (the key on a tie).
-        if side is not None and key is not None and key != primary and \
-                self._pixels_to_key(pos, key) <= self._pixels_to_handle(pos, side):
-            side = None
-        if side is not None and primary is not None:
-            avar, i = primary
+        # A handle lying over another key: the key wins unless the handle is clearly nearer
+        # (a handle's end can sit within a pixel of a key at some zooms).
+        if handle is not None and key is not None and key != handle[:2] and \
+                self._pixels_to_key(pos, key) <= self._pixels_to_handle(pos, handle) + \
+                HANDLE_MARGIN:
+            handle = None
+        if handle is not None:
+            avar, i, side = handle
             knot = source_knots(editor.document, avar)[i]
-            tx, ty = editor.tangent_points()[side]
+            tx, ty = editor.tangent_points()[handle]
             self._begin(Press("tangent", pos, avar, i, side, knot, (tx - t, ty - v)))
             return True
         if key is not None:
@@ -432,6 +438,10 @@ class CurveInteraction(QObject):
             return
         if press.session is not None:
             press.session.finish()
+        if press.kind == "keys" and not press.moved and not press.modifiers & (
+                Qt.KeyboardModifier.ShiftModifier | Qt.KeyboardModifier.ControlModifier):
+            # A click on one of several selected keys selects it alone (a drag moves them all).
+            editor.set_key_selection({(press.avar, press.index)}, primary=(press.avar, press.index))
         editor.selection_changed()
 
 

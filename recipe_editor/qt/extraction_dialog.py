@@ -5,6 +5,10 @@ document's shot as the animator sees it (``applied_shot()``: targets as
 currently authored), shows one row per target and every warning, and "Use as
 recipe" adds the extracted ingredient to the document's recipe as one undo
 step (targets it takes over are removed from the ingredients that drove them).
+Extraction chooses each target's shift by continuity down the chain, so the
+targets go to it in chain order: down the rig's hierarchy from the source's joint
+when there is a rig (``model.hierarchy.chain_order``), else in the order ticked;
+the dialog shows that order.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from PySide6.QtWidgets import (
     QGroupBox,
     QHBoxLayout,
     QHeaderView,
+    QLabel,
     QLineEdit,
     QListWidget,
     QListWidgetItem,
@@ -37,7 +42,10 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.extraction import Extraction, ExtractionError, extract_ingredient
 from recipe_editor.core.recipe_types import Recipe
+from recipe_editor.core.rig import Rig
+from recipe_editor.io.errors import LoadError
 from recipe_editor.model.document import Document
+from recipe_editor.model.hierarchy import chain_order, hierarchy_order, joint_of
 from recipe_editor.qt import theme
 
 RESULT_COLUMNS = ("Target", "Shift", "Scale", "Offset", "r²", "rms")
@@ -79,15 +87,26 @@ def merged_recipe(recipe: Recipe, extraction: Extraction) -> Recipe:
 class ExtractionDialog(QDialog):
     """Extraction on the document's shot; "Use as recipe" edits the document's recipe."""
 
-    def __init__(self, document: Document, parent: QWidget | None = None) -> None:
+    def __init__(self, document: Document, parent: QWidget | None = None, *,
+                 selection: tuple[str, list[str]] | None = None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Extract recipe from animation")
         self.setObjectName("extractionDialog")
         self.document = document
         self.extraction: Extraction | None = None
+        self.rig = self._rig()
         shot = self.example_shot()
-        names = list(shot.avars)
+        names = hierarchy_order(shot.avars, self.rig)
+        # The targets in the order the animator ticked them (the chain order without a rig).
+        self._ticked: list[str] = []
 
+        self.filter_edit = QLineEdit(self)
+        self.filter_edit.setObjectName("extractFilter")
+        self.filter_edit.setPlaceholderText("Filter avars: Tail .rz")
+        self.filter_edit.setClearButtonEnabled(True)
+        self.filter_edit.setToolTip("Keep the avars whose names hold every word typed, in "
+                                    "both lists (ticked targets stay ticked)")
+        self.filter_edit.textChanged.connect(self._apply_filter)
         self.source_list = QListWidget(self)
         self.source_list.setObjectName("extractSource")
         self.source_list.addItems(names)
@@ -100,7 +119,19 @@ class ExtractionDialog(QDialog):
             item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
             item.setCheckState(Qt.CheckState.Unchecked)
             self.target_list.addItem(item)
-        self._preselect()
+        self.order_label = QLabel(self)
+        self.order_label.setObjectName("extractOrder")
+        self.order_label.setWordWrap(True)
+        self.order_label.setTextFormat(Qt.TextFormat.PlainText)
+        self.order_label.setToolTip("Extraction picks each target's shift by continuity from "
+                                    "the one before it: the targets go to it in this order")
+        if selection is not None:
+            self.set_selection(*selection)
+        else:
+            self._preselect()
+        self.target_list.itemChanged.connect(self._on_ticked)
+        self.source_list.currentItemChanged.connect(lambda *_: self._show_order())
+        self._show_order()
 
         span = float(shot.end - shot.start) or 1.0
         self.min_on, self.min_shift = _optional_spin(-span, span, 0.0, " f", self)
@@ -151,8 +182,12 @@ class ExtractionDialog(QDialog):
             lay.setContentsMargins(4, 4, 4, 4)
             lay.addWidget(widget)
             lists.addWidget(box)
+        choose = QVBoxLayout()
+        choose.addWidget(self.filter_edit)
+        choose.addWidget(lists, 1)
+        choose.addWidget(self.order_label)
         top = QHBoxLayout()
-        top.addWidget(lists, 2)
+        top.addLayout(choose, 2)
         side = QVBoxLayout()
         side.addWidget(params)
         side.addWidget(self.extract_button)
@@ -169,6 +204,18 @@ class ExtractionDialog(QDialog):
         lay.addLayout(buttons)
         self.resize(820, 680)
 
+    def _rig(self) -> Rig | None:
+        """The rig the shot poses (the document's, else the bundled one of its character)."""
+        from recipe_editor.io.rig_json import find_rig
+
+        rig = self.document.rig
+        if rig is None and self.document.shot.character:
+            try:
+                rig = find_rig(self.document.shot.character)
+            except LoadError:
+                return None
+        return rig
+
     def _preselect(self) -> None:
         """Start from the recipe's first ingredient, when there is one."""
         ings = self.document.recipe.ingredients
@@ -180,29 +227,69 @@ class ExtractionDialog(QDialog):
         found = self.source_list.findItems(ing.source, Qt.MatchFlag.MatchExactly)
         if found:
             self.source_list.setCurrentItem(found[0])
-        wanted = {t.avar for t in ing.targets}
-        for row in range(self.target_list.count()):
-            item = self.target_list.item(row)
-            if item.text() in wanted:
-                item.setCheckState(Qt.CheckState.Checked)
+        self._tick([t.avar for t in ing.targets])
 
     def set_selection(self, source: str, targets: list[str]) -> None:
-        """Choose the source and tick exactly ``targets``."""
+        """Choose the source and tick exactly ``targets``, ticked in that order."""
         found = self.source_list.findItems(source, Qt.MatchFlag.MatchExactly)
         if found:
             self.source_list.setCurrentItem(found[0])
+            self.source_list.scrollToItem(found[0])
+        self._tick(targets)
+
+    def _tick(self, targets: list[str]) -> None:
+        wanted = [t for t in dict.fromkeys(targets)
+                  if self.target_list.findItems(t, Qt.MatchFlag.MatchExactly)]
+        self.target_list.blockSignals(True)
         for row in range(self.target_list.count()):
             item = self.target_list.item(row)
-            item.setCheckState(Qt.CheckState.Checked if item.text() in targets
+            item.setCheckState(Qt.CheckState.Checked if item.text() in wanted
                                else Qt.CheckState.Unchecked)
+        self.target_list.blockSignals(False)
+        self._ticked = wanted
+        if wanted:
+            self.target_list.scrollToItem(
+                self.target_list.findItems(wanted[0], Qt.MatchFlag.MatchExactly)[0],
+                QAbstractItemView.ScrollHint.PositionAtTop)
+        self._show_order()
+
+    def _on_ticked(self, item: QListWidgetItem) -> None:
+        name = item.text()
+        if item.checkState() == Qt.CheckState.Checked:
+            if name not in self._ticked:
+                self._ticked.append(name)
+        elif name in self._ticked:
+            self._ticked.remove(name)
+        self._show_order()
+
+    def _apply_filter(self, text: str) -> None:
+        words = [w.lower() for w in text.split()]
+        for lst in (self.source_list, self.target_list):
+            for row in range(lst.count()):
+                item = lst.item(row)
+                item.setHidden(not all(w in item.text().lower() for w in words))
 
     def chosen(self) -> tuple[str | None, list[str]]:
-        """The chosen source and the ticked targets (the source itself excluded)."""
+        """The chosen source and the ticked targets (the source itself excluded), in the
+        order extraction gets them: down the rig's hierarchy from the source's joint when
+        the rig has it, else in the order ticked."""
         item = self.source_list.currentItem()
         source = item.text() if item is not None else None
-        targets = [self.target_list.item(r).text() for r in range(self.target_list.count())
-                   if self.target_list.item(r).checkState() == Qt.CheckState.Checked]
-        return source, [t for t in targets if t != source]
+        targets = [t for t in self._ticked if t != source]
+        if source is None:
+            return None, targets
+        return source, chain_order(self.rig, source, targets)
+
+    def _show_order(self) -> None:
+        """Say in which order the targets go to extraction, and why."""
+        source, targets = self.chosen()
+        if source is None or not targets:
+            self.order_label.setText("Tick the targets: extraction follows them down the "
+                                     "chain from the source.")
+            return
+        by_rig = self.rig is not None and joint_of(source) in self.rig.joint_names
+        how = (f"down the rig from {joint_of(source)}" if by_rig else "in the order ticked")
+        self.order_label.setText(f"Chain order ({how}): " + " → ".join(targets))
 
     def example_shot(self) -> Any:
         """The animation to learn from: the shot's own avars (the example as it was made,

@@ -66,9 +66,10 @@ class KeyCommands:
         return True
 
     def _edit_each(self, label: str,
-                   change: Callable[[tuple[Knot, ...], list[int]], tuple[Knot, ...]]) -> bool:
-        """``change(knots, indices)`` on every curve with selected keys, as one step; the
-        same keys stay selected."""
+                   change: Callable[[tuple[Knot, ...], list[int]], tuple[Knot, ...]],
+                   after: Callable[[], object] | None = None) -> bool:
+        """``change(knots, indices)`` on every curve with selected keys, then ``after()``, as
+        one step; the same keys stay selected."""
         if not self._need_keys():
             return False
         groups = self._by_avar()
@@ -79,6 +80,8 @@ class KeyCommands:
                 new = change(knots, sel)
                 if new != knots:
                     self.document.set_knots(avar, new, label)
+            if after is not None:
+                after()
         self.editor.set_key_selection([(a, i) for a, sel in groups.items() for i in sel], primary)
         return True
 
@@ -210,19 +213,20 @@ class KeyCommands:
                                change)
 
     def break_tangents(self) -> bool:
-        """The selected keys' two tangent sides move apart from now on (not an edit)."""
+        """The selected keys' two tangent sides move apart from now on: one undo step, the
+        slopes unchanged."""
         if not self._need_keys():
             return False
-        for avar, i in self.editor.selected_keys():
-            self.editor.set_broken(avar, i, True)
+        keys = self.editor.selected_keys()
+        with self._step(f"Break tangents of {len(keys)} key{'' if len(keys) == 1 else 's'}"):
+            self.document.set_tangents_broken(keys, True)
         self.editor.message.emit("tangents broken: each side of the selected keys moves alone")
         return True
 
     def unify_tangents(self) -> bool:
-        """Both sides of the selected keys take one slope, their mean (one undo step), and
-        move together from now on."""
-        for avar, i in self.editor.selected_keys():
-            self.editor.set_broken(avar, i, False)
+        """Both sides of the selected keys take one slope, their mean, and move together from
+        now on (one undo step)."""
+        keys = self.editor.selected_keys()
 
         def change(knots: tuple[Knot, ...], sel: list[int]) -> tuple[Knot, ...]:
             out = list(knots)
@@ -231,4 +235,6 @@ class KeyCommands:
                 out[j] = out[j].with_(pre_tan_slope=s, post_tan_slope=s)
             return tuple(out)
 
-        return self._edit_each("Unify tangents", change)
+        return self._edit_each(
+            f"Unify tangents of {len(keys)} key{'' if len(keys) == 1 else 's'}", change,
+            after=lambda: self.document.set_tangents_broken(keys, False))

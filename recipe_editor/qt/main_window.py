@@ -128,6 +128,9 @@ class MainWindow(QMainWindow):
         self.curve_editor.curveSelected.connect(self._on_curve_selected)
         self.ingredient_table.targetsSelected.connect(self.curve_editor.highlight_curves)
         self.chain_view.message.connect(self.show_message)
+        self.chain_view.jointPicked.connect(self.curve_editor.pick_joint)
+        self.curve_editor.jointsSelected.connect(self.chain_view.set_picked)
+        self.curve_editor.extractRequested.connect(self.open_extraction_dialog)
         subscription = document.events.subscribe(
             curves=self._on_curves, structure=self._on_curves,
             frame=lambda _: self._update_frame_label(),
@@ -578,12 +581,15 @@ class MainWindow(QMainWindow):
         return dialog
 
     def open_extraction_dialog(self) -> Any:
-        """Show the extraction dialog (modal); returns it after it closes."""
+        """Show the extraction dialog (modal), its source and targets those the Curves
+        list's selection gives (:meth:`CurveEditor.extraction_selection`), else the first
+        ingredient's; returns it after it closes."""
         from recipe_editor.qt.extraction_dialog import ExtractionDialog
 
         self.commit_pending()
-        dialog = ExtractionDialog(self.document, self)
-        dialog.exec()
+        dialog = ExtractionDialog(self.document, self,
+                                  selection=self.curve_editor.extraction_selection())
+        self._show_modal(dialog)
         return dialog
 
     # ------------------------------------------------------------------- files

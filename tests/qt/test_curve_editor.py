@@ -222,11 +222,11 @@ def test_legend_ticks_hide_curves_and_target_colours_ramp(window):
     colors = {editor.curve_color(a).name() for a in targets}
     assert len(colors) == len(targets)
 
-    legend = editor.legend
-    row = next(r for r in range(legend.count()) if legend.item(r).text() == targets[1])
-    rect = legend.visualItemRect(legend.item(row))
-    QTest.mouseClick(legend.viewport(), LEFT, NOMOD, QPoint(rect.left() + 8, rect.center().y()))
+    curves = editor.curve_list
+    assert curves.item(targets[1]).checkState(0) == Qt.CheckState.Checked
+    QTest.mouseClick(editor.legend.viewport(), LEFT, NOMOD, curves.check_box_pos(targets[1]))
     assert not editor.is_curve_visible(targets[1])
+    assert curves.item(targets[1]).checkState(0) == Qt.CheckState.Unchecked
     assert editor.is_curve_visible(targets[0])
 
     # Selecting another ingredient shows its targets; the hidden one stays hidden on return.

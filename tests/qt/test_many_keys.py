@@ -312,7 +312,7 @@ def test_break_and_unify_tangents_and_tangent_types_on_the_selection(window, qtb
     window.action_map["unify_tangents"].trigger()
     k2 = doc.curve(SOURCE).knots[i]
     assert k2.pre_tan_slope == k2.post_tan_slope
-    assert doc.undo_text == "Unify tangents"
+    assert doc.undo_text == "Unify tangents of 1 key"
     editor.view_box.setRange(xRange=(k0.time - 60, k0.time + 60), padding=0)
     handle = editor.tangent_viewport_pos("post")
     key = editor.knot_viewport_pos(SOURCE, i)
@@ -335,6 +335,8 @@ def test_f_frames_the_selection_a_frames_all_alt_and_middle_drag_pan(window, qtb
 
     vp = editor.plot.viewport()
     for button, mod in ((MIDDLE, NOMOD), (LEFT, ALT)):
+        # Two presses on one spot within the double-click interval would be a double click.
+        qtbot.wait(QApplication.doubleClickInterval() + 50)
         before = editor.view_box.viewRange()[0]
         p = _empty_spot(editor)
         QTest.mousePress(vp, button, mod, p)
@@ -383,3 +385,109 @@ def test_selecting_target_rows_highlights_their_curves(window, qtbot):
     assert editor.highlighted_curves() == avars  # drawn thicker
     assert editor.isolate_selected()
     assert {a for a in editor.shown_avars() if editor.is_curve_visible(a)} == avars
+
+
+def _zoom_on(editor, keys) -> None:
+    knots = editor.document.curve(SOURCE).knots
+    ts = [knots[i].time for i in keys]
+    vs = [knots[i].value for i in keys]
+    editor.view_box.setRange(xRange=(min(ts) - 8, max(ts) + 8),
+                             yRange=(min(vs) - 15, max(vs) + 15), padding=0)
+
+
+def test_every_selected_key_shows_its_handles_and_any_of_them_drags(window, qtbot):
+    editor, doc = window.curve_editor, window.document
+    vp = editor.plot.viewport()
+    keys = _visible_keys(editor)[4:7:2]
+    _zoom_on(editor, keys)
+    _select(editor, keys)
+    first, primary = (SOURCE, keys[0]), (SOURCE, keys[1])
+    assert editor.selected_knot() == primary
+    for key in (first, primary):
+        for side in ("pre", "post"):
+            handle = editor.tangent_viewport_pos(side, key)
+            assert handle is not None
+            k = editor.knot_viewport_pos(*key)
+            # A fixed 50 px from its key, on every selected key.
+            assert np.hypot(handle.x() - k.x(), handle.y() - k.y()) == pytest.approx(50, abs=2)
+    before = {i: doc.curve(SOURCE).knots[i] for i in keys}
+    handle = editor.tangent_viewport_pos("post", first)
+    QTest.mousePress(vp, LEFT, NOMOD, handle)
+    _move(vp, handle + QPoint(0, -30))
+    QTest.mouseRelease(vp, LEFT, NOMOD, handle + QPoint(0, -30))
+    after = doc.curve(SOURCE).knots[keys[0]]
+    assert after.post_tan_slope > before[keys[0]].post_tan_slope
+    assert after.pre_tan_slope == pytest.approx(after.post_tan_slope)  # unified: both sides
+    assert doc.curve(SOURCE).knots[keys[1]] == before[keys[1]]
+    assert doc.undo_text == f"Edit tangent of {SOURCE}"
+    assert editor.selected_keys() == sorted([first, primary])  # the selection stays
+    doc.undo()
+    assert doc.curve(SOURCE).knots[keys[0]] == before[keys[0]]
+
+
+def test_a_click_on_one_of_several_selected_keys_selects_it_alone(window):
+    editor = window.curve_editor
+    keys = _visible_keys(editor)[2:7:2]
+    _select(editor, keys)
+    assert len(editor.selected_keys()) == 3
+    _click(editor, keys[1])
+    assert editor.selected_keys() == [(SOURCE, keys[1])]
+
+
+def test_break_and_unify_are_undo_steps_of_their_own(window, qtbot):
+    editor, doc = window.curve_editor, window.document
+    vp = editor.plot.viewport()
+    _activate(window, qtbot)
+    i = _visible_keys(editor)[4]
+    _zoom_on(editor, [i])
+    k0 = doc.curve(SOURCE).knots[i]
+    # An earlier, unrelated edit: nudge the key up.
+    _click(editor, i)
+    QTest.keyClick(editor.plot, Qt.Key.Key_Up)
+    moved = doc.curve(SOURCE).knots[i]
+    assert moved.value > k0.value and doc.undo_text == "Nudge 1 keys"
+    QTest.keyClick(editor.plot, Qt.Key.Key_6, Qt.KeyboardModifier.AltModifier)
+    assert doc.tangents_broken(SOURCE, i)
+    assert doc.undo_text == "Break tangents of 1 key"
+    assert window.action_map["undo"].text() == "&Undo Break tangents of 1 key"
+
+    QTest.keyClick(editor.plot, Qt.Key.Key_Z, CTRL)
+    assert not doc.tangents_broken(SOURCE, i)
+    assert doc.curve(SOURCE).knots[i] == moved  # the nudge is still there
+    QTest.keyClick(editor.plot, Qt.Key.Key_Z, CTRL | SHIFT)
+    assert doc.tangents_broken(SOURCE, i)
+
+    # Broken: the post handle turns alone.
+    handle = editor.tangent_viewport_pos("post")
+    QTest.mousePress(vp, LEFT, NOMOD, handle)
+    _move(vp, handle + QPoint(0, -30))
+    QTest.mouseRelease(vp, LEFT, NOMOD, handle + QPoint(0, -30))
+    k1 = doc.curve(SOURCE).knots[i]
+    assert k1.post_tan_slope != moved.post_tan_slope
+    assert k1.pre_tan_slope == moved.pre_tan_slope
+
+    QTest.keyClick(editor.plot, Qt.Key.Key_7, Qt.KeyboardModifier.AltModifier)
+    k2 = doc.curve(SOURCE).knots[i]
+    assert k2.pre_tan_slope == k2.post_tan_slope
+    assert not doc.tangents_broken(SOURCE, i)
+    assert doc.undo_text == "Unify tangents of 1 key"
+    QTest.keyClick(editor.plot, Qt.Key.Key_Z, CTRL)  # unify undone: slopes and the mark
+    assert doc.curve(SOURCE).knots[i] == k1 and doc.tangents_broken(SOURCE, i)
+    QTest.keyClick(editor.plot, Qt.Key.Key_Z, CTRL)  # the tangent drag
+    QTest.keyClick(editor.plot, Qt.Key.Key_Z, CTRL)  # the break
+    assert doc.curve(SOURCE).knots[i] == moved and not doc.tangents_broken(SOURCE, i)
+    # Unbroken again, a drag turns both sides together.
+    handle = editor.tangent_viewport_pos("post")
+    QTest.mousePress(vp, LEFT, NOMOD, handle)
+    _move(vp, handle + QPoint(0, -30))
+    QTest.mouseRelease(vp, LEFT, NOMOD, handle + QPoint(0, -30))
+    k3 = doc.curve(SOURCE).knots[i]
+    assert k3.pre_tan_slope == pytest.approx(k3.post_tan_slope)
+
+
+def test_break_alone_leaves_nothing_unsaved(window, qtbot):
+    editor, doc = window.curve_editor, window.document
+    _click(editor, _visible_keys(editor)[3])
+    window.action_map["break_tangents"].trigger()
+    assert doc.can_undo and doc.undo_text == "Break tangents of 1 key"
+    assert not window.is_modified() and not window.isWindowModified()
