@@ -34,7 +34,7 @@ from recipe_editor.model.document import Document
 from recipe_editor.model.events import CurvesChanged, StructureChanged
 from recipe_editor.model.hierarchy import avar_groups, channel_of, joint_of, static_avars
 from recipe_editor.qt import theme
-from recipe_editor.qt.curve_fields import KeyFields, source_knots
+from recipe_editor.qt.curve_fields import KeyFields, no_keys_reason, source_knots
 from recipe_editor.qt.curve_interaction import PICK_RADIUS, CurveInteraction
 from recipe_editor.qt.curve_items import CurveItem, Markers, PlotWidget
 from recipe_editor.qt.curve_list import CurveList
@@ -921,8 +921,8 @@ class CurveEditor(QWidget):
         self.hovered.emit("" if avar is None else f"{avar}: {self.describe(avar)}")
 
     def explain_target(self, avar: str) -> None:
-        """A double-click on a target: select its curve and ingredient, and say why it has
-        no keys of its own."""
+        """A double-click on a curve without keys to edit: select it (a target: and its
+        ingredient), and say why it has none."""
         self.select_curve(avar)
         for n, ing in enumerate(self.document.recipe.ingredients):
             if any(t.avar == avar for t in ing.targets):
@@ -931,6 +931,7 @@ class CurveEditor(QWidget):
                 self.message.emit(f"{avar} is driven by {ing.source} through {ing.name}: "
                                   "edit the source's keys or the ingredient's numbers")
                 return
+        self.message.emit(no_keys_reason(self.document, avar))
 
     def select_in_rect(self, t0: float, t1: float, v0: float, v1: float, *,
                        add: bool = False) -> None:

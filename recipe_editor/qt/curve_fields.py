@@ -14,6 +14,7 @@ from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QPalette
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QWidget
 
+from recipe_editor.core.shot import BakedAvar
 from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document, Spin
 from recipe_editor.qt import theme
@@ -48,6 +49,15 @@ def source_knots(document: Document, avar: str) -> tuple[Knot, ...]:
     if not isinstance(curve, Spline):
         raise ValueError(f"{avar} is baked (time samples), it has no knots")
     return curve.knots
+
+
+def no_keys_reason(document: Document, avar: str) -> str:
+    """Why ``avar`` (no target) has no keys to edit, in one line."""
+    curve = document.shot.avars.get(avar)
+    if isinstance(curve, BakedAvar):
+        return (f"{avar} holds the file's {curve.times.size} samples, no keys to edit "
+                "(recipe-editor import FILE --keys reduce makes a shot of keys)")
+    return f"{avar} has no keys to edit"
 
 
 def end_open_session(document: Document) -> None:

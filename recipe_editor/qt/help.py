@@ -24,6 +24,13 @@ type into one of their numbers: a value sets them all, <code>+=2</code> or
 distributes a field from the first to the last selected target, or reverses it.</li>
 <li><b>Filter.</b> A high-pass keeps the fast strokes and drops the slow turns; a ⚠ beside
 the cutoff says when it is shorter than the strokes themselves.</li>
+<li><b>Your own character.</b> Open a glTF, BVH or UsdSkel file (File &gt; Open Shot). The
+Curves list holds its avars under their joints, top of the rig first, with the channels
+that never move left out (tick <i>Static</i> to list them); type in the filter box
+(<code>Tail .rz</code>) to narrow it. Select joints or avars there, or click a joint in
+the 3D view (Shift adds, Ctrl toggles), and their curves are drawn. Select a chain of
+joints, right-click and choose <i>Extract Recipe from Selection</i>: the first joint is the
+source, the others the targets, in order down the chain.</li>
 <li><b>Navigate.</b> Middle-drag or Alt+drag pans, the wheel or a right-drag zooms, F frames
 the selection and A everything. In the 3D view: drag to orbit, middle-drag to pan,
 right-drag or the wheel to zoom.</li>

@@ -61,6 +61,7 @@ from PySide6.QtWidgets import (
 
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
 from recipe_editor.model.document import Document, Spin
+from recipe_editor.model.hierarchy import hierarchy_order, joint_of
 from recipe_editor.qt.ingredient_editors import (
     FieldSpinner,
     IngredientHeader,
@@ -99,6 +100,8 @@ __all__ = [
 ]
 
 _SPACE = " "
+#: Past this many candidates "+ Target" lists them in one submenu per joint.
+TARGET_MENU_ROWS = 30
 class _Delegate(QStyledItemDelegate):
     """Editors for the table: a persistent header per ingredient row, a spin box per field."""
 
@@ -130,7 +133,9 @@ class _Delegate(QStyledItemDelegate):
         if i >= len(recipe.ingredients):
             return
         if isinstance(editor, IngredientHeader):
-            editor.show_ingredient(recipe.ingredients[i], list(self.table.document.avar_names()),
+            doc = self.table.document
+            editor.show_ingredient(recipe.ingredients[i],
+                                   hierarchy_order(doc.avar_names(), doc.rig),
                                    self.table.model.warning(i))
         elif isinstance(editor, FieldSpinner) and j < len(recipe.ingredients[i].targets):
             value = float(getattr(recipe.ingredients[i].targets[j], editor.field))
@@ -398,7 +403,8 @@ class IngredientTable(QWidget):
 
     def candidate_targets(self, ingredient: int) -> list[str]:
         """Avars that could become targets of ``ingredient``: the shot's and the rig's avars
-        that are neither a target already nor the ingredient's source."""
+        that are neither a target already nor the ingredient's source, in the rig's
+        hierarchy order."""
         from recipe_editor.core.rig import avar_names
 
         doc = self.document
@@ -406,7 +412,7 @@ class IngredientTable(QWidget):
         names = list(doc.shot.avars)
         if doc.rig is not None:
             names += [a for a in avar_names(doc.rig) if a not in doc.shot.avars]
-        return [a for a in names if a not in taken]
+        return [a for a in hierarchy_order(names, doc.rig) if a not in taken]
 
     def add_target(self, ingredient: int, avar: str) -> None:
         """Add ``avar`` as a target of ``ingredient`` (scale 1, offset 0, shift 0)."""
@@ -796,8 +802,16 @@ class IngredientTable(QWidget):
     def _target_menu(self, i: int, parent: QWidget) -> QMenu:
         menu = QMenu("Add target", parent)
         candidates = self.candidate_targets(i)
+        # A character's hundreds of avars: one submenu per joint rather than a menu taller
+        # than the screen.
+        by_joint = len(candidates) > TARGET_MENU_ROWS
+        submenus: dict[str, QMenu] = {}
         for avar in candidates:
-            menu.addAction(avar, lambda a=avar: self.add_target(i, a))
+            where = menu
+            if by_joint:
+                joint = joint_of(avar)
+                where = submenus.get(joint) or submenus.setdefault(joint, menu.addMenu(joint))
+            where.addAction(avar, lambda a=avar: self.add_target(i, a))
         if not candidates:
             menu.addAction("(no free avars)").setEnabled(False)
         return menu

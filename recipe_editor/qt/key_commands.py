@@ -19,7 +19,7 @@ from recipe_editor.model.keys import (
     scale_keys,
     snap_keys,
 )
-from recipe_editor.qt.curve_fields import end_open_session, source_knots
+from recipe_editor.qt.curve_fields import end_open_session, no_keys_reason, source_knots
 
 if TYPE_CHECKING:
     from recipe_editor.qt.curve_editor import CurveEditor
@@ -110,8 +110,11 @@ class KeyCommands:
     def insert_key_at_frame(self) -> int | None:
         """S: a key at the current frame on the selected source curve, shape unchanged."""
         avar = self.editor.selected_source()
-        if avar is None or not self.document.is_editable(avar):
+        if avar is None:
             self.editor.message.emit("select a source curve (its keys are editable) first")
+            return None
+        if not self.document.is_editable(avar):
+            self.editor.message.emit(no_keys_reason(self.document, avar))
             return None
         return self.add_key(avar, float(self.document.frame), None)
 
