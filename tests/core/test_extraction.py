@@ -403,18 +403,29 @@ def test_a_looping_source_spline_over_several_cycles_is_correlated_as_it_plays()
     assert row.offset == pytest.approx(2.0, abs=0.1)
 
 
-def bundled_pairs() -> list[tuple[str, str]]:
-    """(recipe stem, example shot stem) for every bundled recipe: the shot of its character."""
+def bundled_pairs(*, keyed_sources: bool) -> list[tuple[str, str]]:
+    """(recipe stem, example shot path) for every bundled recipe on the shot of its character,
+    keeping those whose sources in that shot are keyframed splines or those whose sources
+    are baked samples (a character's clip, every key a sample)."""
+    from recipe_editor.core.ts import Spline
     from recipe_editor.io.recipe_json import load_recipe
     from recipe_editor.io.shots import load_shot
     from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
 
-    shots = {load_shot(p).character: p.stem for p in sorted(EXAMPLE_SHOTS.glob("*.json"))}
-    return [(p.stem, shots[load_recipe(p).character])
-            for p in sorted((RESOURCES / "recipes").glob("*.json"))]
+    # Shots sit in example_shots/ or, with their character's own files, in a folder of it.
+    shots = {(shot := load_shot(p)).character: (p.relative_to(EXAMPLE_SHOTS).as_posix(), shot)
+             for p in sorted(EXAMPLE_SHOTS.rglob("*.json")) if not p.name.endswith(".rig.json")}
+    pairs = []
+    for p in sorted((RESOURCES / "recipes").glob("*.json")):
+        recipe = load_recipe(p)
+        path, shot = shots[recipe.character]
+        keyed = all(isinstance(shot.avars.get(ing.source), Spline) for ing in recipe.ingredients)
+        if keyed == keyed_sources:
+            pairs.append((p.stem, path))
+    return pairs
 
 
-@pytest.mark.parametrize(("recipe_stem", "shot_stem"), bundled_pairs())
+@pytest.mark.parametrize(("recipe_stem", "shot_stem"), bundled_pairs(keyed_sources=True))
 def test_every_bundled_recipe_is_recovered_from_the_shot_it_animates(
         recipe_stem: str, shot_stem: str) -> None:
     """Apply the bundled recipe to its example shot, then extract each ingredient back from
@@ -426,7 +437,7 @@ def test_every_bundled_recipe_is_recovered_from_the_shot_it_animates(
     from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
 
     recipe = load_recipe(RESOURCES / "recipes" / f"{recipe_stem}.json")
-    shot = applied_shot(recipe, load_shot(EXAMPLE_SHOTS / f"{shot_stem}.json"))
+    shot = applied_shot(recipe, load_shot(EXAMPLE_SHOTS / shot_stem))
     t = shot.frames()
     for ing in recipe.ingredients:
         cutoff = ing.filter.cutoff_period if ing.filter is not None else None
