@@ -20,6 +20,8 @@ from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.model.document import Document
 
 PathLike = str | os.PathLike[str]
+#: A rig written beside a shot is ``<rig name>.rig.json`` (as ``import`` writes it).
+RIG_SUFFIX = ".rig.json"
 
 
 def is_bundled(path: PathLike) -> bool:
@@ -76,6 +78,70 @@ def with_recipe_reference(shot: Shot, shot_path: PathLike, recipe_path: PathLike
     return replace(shot, metadata=metadata)
 
 
+def _relative(target: Path, folder: Path) -> str:
+    return Path(os.path.relpath(target, folder)).as_posix()
+
+
+def _source_file(shot: Shot) -> str | None:
+    src = shot.metadata.get("source") if isinstance(shot.metadata, dict) else None
+    file = src.get("file") if isinstance(src, dict) else None
+    return file if isinstance(file, str) and file else None
+
+
+def with_absolute_source(shot: Shot, folder: PathLike) -> Shot:
+    """``shot`` naming the character file it came from (``metadata["source"]["file"]``,
+    relative to ``folder``) by its absolute path: a document keeps it so, and each file
+    written from it names the character relative to where that file goes
+    (:func:`shot_for_file`)."""
+    file = _source_file(shot)
+    if file is None:
+        return shot
+    absolute = str((Path(folder) / file).resolve())
+    if absolute == file:
+        return shot
+    src = dict(shot.metadata["source"], file=absolute)
+    return replace(shot, metadata={**shot.metadata, "source": src})
+
+
+def shot_for_file(shot: Shot, rig: Rig | None, path: PathLike) -> tuple[Shot, Rig | None]:
+    """What writing ``shot`` to ``path`` writes: the character file it came from named
+    relative to ``path``'s folder, and, when the shot poses a rig of its own (read from a
+    character file, not a bundled one), that rig to write beside it as
+    ``<rig name>.rig.json``, named in ``metadata["rig"]``, its skin's file relative to
+    there: so that opening the shot again brings its character, as ``import`` does.
+    Returns the shot and the rig to write (None: none)."""
+    from recipe_editor.io.rig_json import find_rig
+
+    folder = Path(path).resolve().parent
+    metadata = dict(shot.metadata) if isinstance(shot.metadata, dict) else {}
+    file = _source_file(shot)
+    character = Path(file) if file is not None and Path(file).is_absolute() else None
+    if character is not None:
+        metadata["source"] = dict(metadata["source"], file=_relative(character, folder))
+    own = rig is not None and not (rig.skin is None and shot.character and
+                                   find_rig(shot.character) == rig)
+    if rig is not None and own and rig.skin is not None:
+        if character is None or not character.is_file():
+            # The mesh's file is unknown here: the rig stays as the shot already names it.
+            return replace(shot, metadata=metadata), None
+        rig = replace(rig, skin=replace(rig.skin, source=_relative(character, folder)))
+    if rig is None or not own:
+        return replace(shot, metadata=metadata), None
+    metadata["rig"] = f"{rig.name}{RIG_SUFFIX}"
+    return replace(shot, metadata=metadata), rig
+
+
+def _write_shot(shot: Shot, rig: Rig | None, path: str) -> None:
+    """Write ``shot`` to ``path`` as :func:`shot_for_file` says, its rig first."""
+    from recipe_editor.io.rig_json import save_rig
+    from recipe_editor.io.shots import save_shot
+
+    out, own_rig = shot_for_file(shot, rig, path)
+    if own_rig is not None:
+        save_rig(own_rig, Path(path).resolve().parent / out.metadata["rig"])
+    save_shot(out, path)
+
+
 def load_document(shot_path: PathLike | None, recipe_path: PathLike | None = None, *,
                   clip: str | None = None) -> Document:
     """A document from files: the shot (default: the bundled example; ``clip`` of a character
@@ -85,14 +151,17 @@ def load_document(shot_path: PathLike | None, recipe_path: PathLike | None = Non
     ``LoadError`` for unreadable files; ``ValueError`` when the recipe does not fit the shot.
     """
     from recipe_editor.io.recipe_json import load_recipe
-    from recipe_editor.io.shots import load_shot_and_rig
+    from recipe_editor.io.shots import is_character_file, load_shot_and_rig
     from recipe_editor.resources import DEFAULT_SHOT
 
     shot_path = str(shot_path) if shot_path is not None else str(DEFAULT_SHOT)
     shot, rig = load_shot_and_rig(shot_path, clip=clip)
+    shot = with_absolute_source(shot, Path(shot_path).parent)
     wanted = Path(recipe_path) if recipe_path is not None else recipe_for_shot(shot, shot_path)
     recipe = load_recipe(wanted) if wanted is not None else None
-    return Document(shot, recipe, rig, shot_path=shot_path,
+    # A clip is no file of its own: Save Shot asks where (never into the character file).
+    return Document(shot, recipe, rig,
+                    shot_path=None if is_character_file(shot_path) else shot_path,
                     recipe_path=str(wanted) if wanted is not None else None)
 
 
@@ -109,15 +178,16 @@ def read_shot_and_rig(path: PathLike, clip: str | None = None,
     from recipe_editor.io.character import clip_shot, read_character
     from recipe_editor.io.shots import is_character_file, load_shot_and_rig
 
+    folder = Path(path).parent
     if not is_character_file(path):
         shot, rig = load_shot_and_rig(path)
-        return shot, rig, False
+        return with_absolute_source(shot, folder), rig, False
     character = read_character(path)
     if clip is None and choose is not None and len(character.clips) > 1:
         clip = choose(Path(path).name, character.clip_names)
         if clip is None:
             raise OpenCancelled(str(path))
-    return clip_shot(character, clip), character.rig, True
+    return with_absolute_source(clip_shot(character, clip), folder), character.rig, True
 
 
 class SavedFiles:
@@ -232,22 +302,20 @@ class SavedFiles:
 
     def save_shot(self, path: PathLike) -> None:
         """Write the shot (source curves as edited) to ``path``, naming the recipe it goes
-        with so that opening it again brings the same recipe; it becomes the shot's file."""
-        from recipe_editor.io.shots import save_shot
-
+        with so that opening it again brings the same recipe, and its character
+        (:func:`shot_for_file`); it becomes the shot's file."""
         path = str(path)
         shot = self.document.shot
-        save_shot(with_recipe_reference(shot, path, self.document.recipe_path), path)
+        _write_shot(with_recipe_reference(shot, path, self.document.recipe_path),
+                    self.document.rig, path)
         self.document.shot_path = path
         self._shot = shot
         self._settle()
 
     def export_shot(self, path: PathLike) -> None:
-        """Write the applied shot (every target authored as a spline) to ``path``; the
-        shot's edits count as saved."""
-        from recipe_editor.io.shots import save_shot
-
+        """Write the applied shot (every target authored as a spline) to ``path``, naming its
+        character as Save Shot does; the shot's edits count as saved."""
         shot = self.document.shot
-        save_shot(self.document.applied_shot(), str(path))
+        _write_shot(self.document.applied_shot(), self.document.rig, str(path))
         self._shot = shot
         self._settle()

@@ -438,7 +438,15 @@ class MainWindow(QMainWindow):
 
     def _update_title(self) -> None:
         doc = self.document
-        shot = Path(doc.shot_path).name if doc.shot_path else "untitled shot"
+        source = doc.shot.metadata.get("source") if isinstance(doc.shot.metadata, dict) else None
+        if doc.shot_path:
+            shot = Path(doc.shot_path).name
+        elif isinstance(source, dict) and isinstance(source.get("file"), str):
+            # A clip of a character file: the file and the clip (Save Shot asks where).
+            clip = source.get("clip")
+            shot = Path(source["file"]).name + (f" ({clip})" if isinstance(clip, str) else "")
+        else:
+            shot = "untitled shot"
         recipe = Path(doc.recipe_path).name if doc.recipe_path else f"{doc.recipe.name} (unsaved)"
         self.setWindowTitle(f"{shot} · {recipe}[*]")
         self.setWindowModified(self.is_modified())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.shots import load_shot
 from recipe_editor.model.files import SavedFiles, load_document, recipe_for_shot
@@ -56,3 +58,45 @@ def test_a_character_file_opens_with_its_own_rig(tmp_path) -> None:
     # The clip is no file to save into: Save Shot asks where, never into the .bvh.
     assert files.document.rig is not None and files.document.shot_path is None
     assert not files.modified
+
+
+def test_a_clip_saved_anywhere_opens_again_with_its_character(tmp_path) -> None:
+    import json
+    from pathlib import Path
+
+    fox = Path(__file__).resolve().parents[1] / "data" / "characters" / "quaternius_fox.glb"
+    doc = load_document(fox, clip="Walk")
+    # A clip is no file of its own: Save Shot asks where (never into the .glb).
+    assert doc.shot_path is None and doc.rig.skin is not None
+    files = SavedFiles(doc)
+    assert not files.modified
+    first = tmp_path / "a" / "walk.json"
+    first.parent.mkdir()
+    files.save_shot(first)
+    written = json.loads(first.read_text(encoding="utf-8"))["metadata"]
+    # Beside the shot: the character's rig, as import writes it, both naming the .glb
+    # relative to where they are (no absolute path in a file).
+    assert written["rig"] == "quaternius_fox.rig.json"
+    assert written["source"]["file"] == Path(os.path.relpath(fox, first.parent)).as_posix()
+    rig_file = json.loads((first.parent / written["rig"]).read_text(encoding="utf-8"))
+    assert rig_file["skin"]["source"] == written["source"]["file"]
+    again = load_document(first)
+    assert again.rig is not None and again.rig.skin is not None
+    assert again.rig.skin.vertex_count == doc.rig.skin.vertex_count
+    assert set(again.shot.avars) == set(doc.shot.avars)
+    # Saved on from there into another folder (and as USD), it still finds its character.
+    other = tmp_path / "b" / "deeper" / "walk.usda"
+    other.parent.mkdir(parents=True)
+    SavedFiles(again).save_shot(other)
+    third = load_document(other)
+    assert third.rig is not None and third.rig.skin is not None
+    # The applied shot exported from it names the character the same way.
+    SavedFiles(third).export_shot(tmp_path / "applied.json")
+    assert load_document(tmp_path / "applied.json").rig.skin is not None
+
+
+def test_a_bundled_rig_is_named_not_copied(tmp_path) -> None:
+    files = SavedFiles(load_document(DEFAULT_SHOT))
+    files.save_shot(tmp_path / "fish.json")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fish.json"]
+    assert load_document(tmp_path / "fish.json").rig is not None

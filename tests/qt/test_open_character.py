@@ -71,3 +71,19 @@ def test_gui_file_clip_opens_that_clip(make_window) -> None:
     window = make_window(FOX, clip="Gallop")
     assert window.document.shot.name == "Gallop"
     assert window.document.rig.skin.vertex_count == 3752
+
+
+def test_the_title_names_the_file_and_clip_and_save_shot_asks_where(make_window, qtbot,
+                                                                    monkeypatch) -> None:
+    from PySide6.QtWidgets import QFileDialog
+
+    window = make_window(FOX, clip="Walk")
+    assert window.windowTitle().startswith("quaternius_fox.glb (Walk) · ")
+    asked: list[str] = []
+    monkeypatch.setattr(QFileDialog, "getSaveFileName",
+                        lambda *a, **k: (asked.append(a[1]) or "", ""))
+    window.activateWindow()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is window, timeout=3000)
+    QTest.keyClick(window, Qt.Key.Key_S, Qt.KeyboardModifier.ControlModifier
+                   | Qt.KeyboardModifier.AltModifier)
+    assert asked == ["Save shot as"]
