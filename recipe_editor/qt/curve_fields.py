@@ -14,6 +14,7 @@ from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QPalette
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QWidget
 
+from recipe_editor.core import limits
 from recipe_editor.core.shot import BakedAvar
 from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document, Spin
@@ -23,11 +24,12 @@ from recipe_editor.qt.spinner import Spinner
 Selection = Callable[[], "tuple[str, int] | None"]
 
 
-def _key_spin(parent: QWidget, name: str, what: str, decimals: int, suffix: str,
-              step: float) -> Spinner:
+def _key_spin(parent: QWidget, name: str, what: str, rng: limits.Range, decimals: int,
+              suffix: str, step: float) -> Spinner:
     box = Spinner(parent)
     box.setObjectName(name)
-    box.setRange(-1.0e9, 1.0e9)
+    # One step below the format's range is the "no knot selected" dash.
+    box.setRange(rng.low - step, rng.high)
     box.setDecimals(decimals)
     box.setSuffix(suffix)
     box.setSingleStep(step)
@@ -82,8 +84,8 @@ class KeyFields(QWidget):
         self.document = document
         self._selection = selection
         self._busy = busy
-        self.key_time = _key_spin(self, "keyTime", "time (frames)", 2, " f", 1.0)
-        self.key_value = _key_spin(self, "keyValue", "value", 3, "", 0.1)
+        self.key_time = _key_spin(self, "keyTime", "time (frames)", limits.TIME, 2, " f", 1.0)
+        self.key_value = _key_spin(self, "keyValue", "value", limits.VALUE, 3, "", 0.1)
         self.key_name = QLabel("no knot selected", self)
         self.key_name.setObjectName("keyName")
         self.key_name.setToolTip("The selected knot: its avar and index")

@@ -283,3 +283,19 @@ def test_the_selected_knot_takes_a_typed_time_and_value(window, qtbot):
     np.testing.assert_allclose(editor.curve_data(_target(window))[1], target_before)
     qtbot.waitUntil(lambda: editor.key_value.value() == pytest.approx(k.value, abs=1e-3),
                     timeout=2000)
+
+
+def test_the_key_fields_take_every_value_the_shot_format_allows(window, qtbot):
+    """The value field's range is the format's (core.limits.VALUE), not a narrower one:
+    a knot at 5e11 is typed, kept and shown; one past the format's limit is refused."""
+    from recipe_editor.core import limits
+
+    editor, doc = window.curve_editor, window.document
+    assert editor.key_value.maximum() == limits.VALUE.high
+    assert editor.key_time.maximum() == limits.TIME.high
+    i = _middle_knot(editor)
+    QTest.mouseClick(editor.plot.viewport(), LEFT, NOMOD, editor.knot_viewport_pos(SOURCE, i))
+    qtbot.waitUntil(editor.key_value.isEnabled, timeout=2000)
+    _type_into(qtbot, window, editor.key_value, "500000000000")
+    assert doc.curve(SOURCE).knots[i].value == pytest.approx(5e11)
+    qtbot.waitUntil(lambda: editor.key_value.value() == pytest.approx(5e11), timeout=2000)
