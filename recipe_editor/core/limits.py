@@ -101,8 +101,34 @@ _MB = 1024 * 1024
 MAX_RECIPE_BYTES = 5 * _MB
 MAX_SHOT_BYTES = 50 * _MB
 MAX_RIG_BYTES = 4 * _MB
+#: Most layers one OpenUSD shot may bring in (the root included).
+MAX_LAYERS = 1000
 #: Deepest nesting of arrays and objects a JSON file may have (the formats need 7).
 MAX_DEPTH = 100
+
+# ------------------------------------------------------------------ character files
+
+#: A ``.glb`` or ``.gltf`` file larger than this is refused before it is read ...
+MAX_GLTF_BYTES = 512 * _MB
+#: ... and so is an external buffer or image file.
+MAX_BUFFER_BYTES = 512 * _MB
+#: A ``data:`` URI may hold at most this many bytes (decoded).
+MAX_DATA_URI_BYTES = 64 * _MB
+#: Elements in one glTF accessor.
+MAX_ACCESSOR_COUNT = 50_000_000
+#: Nodes, animations and channels in one glTF file.
+MAX_NODES = 100_000
+#: Texture images larger than this (pixels) are not decoded (the mesh gets the factor alone).
+MAX_IMAGE_PIXELS = 64 * _MB
+#: A BVH file larger than this is refused before it is read.
+MAX_BVH_BYTES = 256 * _MB
+#: Joints in one BVH hierarchy.
+MAX_JOINTS = 10_000
+#: A character's clip is resampled to at most this many frames.
+MAX_CLIP_FRAMES = 1_000_000
+#: Every number a character file holds (offsets, key values, points) is within the shots'
+#: value range.
+MAX_MAGNITUDE = VALUE.high
 
 # ------------------------------------------------------------------ engine budgets
 

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from recipe_editor.core.limits import MAX_BVH_BYTES, MAX_JOINTS, MAX_MAGNITUDE
 from recipe_editor.core.rig import ROTATION_CHANNELS, TRANSLATION_CHANNELS, Joint, Rig
 from recipe_editor.io.character import (
     Character,
@@ -36,13 +37,6 @@ from recipe_editor.io.character import (
     unique_names,
 )
 from recipe_editor.io.errors import LoadError, Problem
-
-#: A BVH file larger than this is refused before it is read.
-MAX_BVH_BYTES = 256 * 1024 * 1024
-#: Every number (offsets, channel values) is within this magnitude, as in shots.
-MAX_MAGNITUDE = 1e12
-#: Joints in one hierarchy.
-MAX_JOINTS = 10_000
 
 _CHANNEL = re.compile(r"([XYZ])(position|rotation)", re.IGNORECASE)
 

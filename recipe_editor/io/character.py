@@ -31,6 +31,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from recipe_editor.core.fitting import fit_spline
+from recipe_editor.core.limits import MAX_CLIP_FRAMES
 from recipe_editor.core.rig import ROTATION_CHANNELS, TRANSLATION_CHANNELS, Rig
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.ts import Spline
@@ -45,8 +46,6 @@ DEFAULT_FPS = 24.0
 DEFAULT_TOLERANCE_DEG = 0.05
 #: ... and translations within this fraction of the character's size.
 TRANSLATION_TOLERANCE = 1e-4
-#: A clip is resampled to at most this many frames.
-MAX_FRAMES = 1_000_000
 #: Suffixes of the character files the readers take.
 GLTF_SUFFIXES = (".glb", ".gltf")
 BVH_SUFFIXES = (".bvh",)
@@ -283,8 +282,8 @@ def sample_times(clip: Clip, fps: float | None = None) -> tuple[float, np.ndarra
     rate = native if fps is None else float(fps)
     t0, length = clip.start, clip.duration
     n = math.floor(length * rate + 1e-6) + 1
-    if n > MAX_FRAMES:
-        raise ValueError(f"{n} frames at {rate:g} fps: the limit is {MAX_FRAMES}")
+    if n > MAX_CLIP_FRAMES:
+        raise ValueError(f"{n} frames at {rate:g} fps: the limit is {MAX_CLIP_FRAMES}")
     return rate, t0 + np.arange(n) / rate
 
 

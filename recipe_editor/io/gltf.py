@@ -51,6 +51,15 @@ from typing import Any
 
 import numpy as np
 
+from recipe_editor.core.limits import (
+    MAX_ACCESSOR_COUNT,
+    MAX_BUFFER_BYTES,
+    MAX_DATA_URI_BYTES,
+    MAX_GLTF_BYTES,
+    MAX_IMAGE_PIXELS,
+    MAX_MAGNITUDE,
+    MAX_NODES,
+)
 from recipe_editor.core.rig import ROTATION_CHANNELS, TRANSLATION_CHANNELS, Joint, Rig
 from recipe_editor.core.skinning import INFLUENCES, Skin
 from recipe_editor.io.character import (
@@ -64,20 +73,6 @@ from recipe_editor.io.character import (
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.files import not_regular_message
 
-#: A ``.glb`` or ``.gltf`` file larger than this is refused before it is read.
-MAX_GLTF_BYTES = 512 * 1024 * 1024
-#: ... and so is an external buffer or image file.
-MAX_BUFFER_BYTES = 512 * 1024 * 1024
-#: A ``data:`` URI may hold at most this many bytes (decoded).
-MAX_DATA_URI_BYTES = 64 * 1024 * 1024
-#: Elements in one accessor.
-MAX_ACCESSOR_COUNT = 50_000_000
-#: Nodes, animations and channels in one file.
-MAX_NODES = 100_000
-#: Texture images larger than this (pixels) are not decoded (the mesh gets the factor alone).
-MAX_IMAGE_PIXELS = 64 * 1024 * 1024
-#: Every number read (offsets, key values, points) is within this magnitude, as in shots.
-MAX_MAGNITUDE = 1e12
 #: How far a quaternion may be from unit length and still be normalised.
 QUATERNION_TOLERANCE = 1e-3
 

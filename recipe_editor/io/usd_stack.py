@@ -30,11 +30,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from recipe_editor.core.limits import MAX_LAYERS
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.files import not_regular_message, read_regular
 
-#: Most layers one shot may bring in (the root included).
-MAX_LAYERS = 1000
 #: Set in the guard child's environment: it opens crate layers itself.
 PROBE_ENV = "_RECIPE_EDITOR_USD_PROBE"
 #: The guard child prints this before each step that may crash, so the parent can say which.
