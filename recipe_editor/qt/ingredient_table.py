@@ -40,6 +40,8 @@ from PySide6.QtGui import (
     QAction,
     QFontMetrics,
     QKeyEvent,
+    QPainter,
+    QPaintEvent,
     QWheelEvent,
 )
 from PySide6.QtWidgets import (
@@ -62,6 +64,7 @@ from PySide6.QtWidgets import (
 from recipe_editor.core.recipe_types import Filter, Ingredient, Target
 from recipe_editor.model.document import Document, Spin
 from recipe_editor.model.hierarchy import hierarchy_order, joint_of
+from recipe_editor.qt import theme
 from recipe_editor.qt.ingredient_editors import (
     FieldSpinner,
     IngredientHeader,
@@ -157,12 +160,29 @@ class _Delegate(QStyledItemDelegate):
         super().destroyEditor(editor, index)
 
 
+#: What an empty table says, so a first recipe is one step away.
+EMPTY_HINT = ("No ingredients yet.\n\nSelect a chain of joints in the Curves list and "
+              "right-click > Extract Recipe from Selection…, or press + Ingredient.")
+
+
 class _TreeView(QTreeView):
-    """The table's view: a wheel over a number spins it without clicking first."""
+    """The table's view: a wheel over a number spins it without clicking first; with no
+    ingredients it says how to start one."""
 
     def __init__(self, table: IngredientTable) -> None:
         super().__init__(table)
         self._table = table
+
+    def paintEvent(self, event: QPaintEvent) -> None:
+        super().paintEvent(event)
+        model = self.model()
+        if model is not None and model.rowCount() == 0:
+            painter = QPainter(self.viewport())
+            painter.setPen(theme.DIM_TEXT)
+            area = self.viewport().rect().adjusted(16, 16, -16, -16)
+            painter.drawText(area, int(Qt.AlignmentFlag.AlignHCenter | Qt.AlignmentFlag.AlignTop
+                                       | Qt.TextFlag.TextWordWrap), EMPTY_HINT)
+            painter.end()
 
     def wheelEvent(self, event: QWheelEvent) -> None:
         if not self._table._wheel(event):

@@ -375,3 +375,23 @@ def test_spinners_hold_every_value_a_recipe_file_holds(small, qtbot):
     for field, value in (("scale", 150.0), ("offset", -2.5e5), ("shift", 5000.0)):
         assert table.spinner(0, 0, field).value() == value, field
     assert doc.recipe.ingredients[0].targets[0].scale == 150.0
+
+
+def _hint_pixels(table) -> int:
+    """Painted (not background) pixels in the band of the table's viewport below two rows,
+    where the empty table's hint has its second paragraph."""
+    image = table.tree.viewport().grab().toImage()
+    background = image.pixel(image.width() - 2, image.height() - 2)
+    return sum(image.pixel(x, y) != background
+               for y in range(56, min(image.height(), 120)) for x in range(image.width()))
+
+
+def test_an_empty_table_says_how_to_start_a_recipe(small, qtbot):
+    doc, table, _ = small
+    assert _hint_pixels(table) == 0
+    table.select(0)
+    QTest.mouseClick(table.remove_ingredient_button, LEFT)
+    assert doc.recipe.ingredients == ()
+    qtbot.waitUntil(lambda: _hint_pixels(table) > 50, timeout=2000)
+    doc.undo()
+    qtbot.waitUntil(lambda: _hint_pixels(table) == 0, timeout=2000)
