@@ -8,8 +8,8 @@
 Each size runs in a process of its own, so its peak memory is its own: the files are
 written first, then ``apply``'s stages are timed one by one (wall clock, seconds): reading
 the recipe, reading the shot, applying it (the engine), checking the result as a save does,
-and with ``--usd`` writing it as ``.usdc`` (a shot this large cannot be JSON: that save is
-refused at once; OpenUSD authoring takes minutes at 100x targets).
+and with ``--usd`` writing it as ``.usdc`` and as ``.usda`` (a shot this large cannot be JSON:
+that save is refused at once).
 Prints ``name: value`` lines per size, then for each stage the slope of log(time) against
 log(size) from 1x to 100x: 1 is linear, 2 quadratic.
 
@@ -29,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-STAGES = ("read_recipe_s", "read_shot_s", "apply_s", "check_s", "write_usdc_s")
+STAGES = ("read_recipe_s", "read_shot_s", "apply_s", "check_s", "write_usdc_s", "write_usda_s")
 SIZES = {"targets": (850, 8_500, 85_000), "knots": (18_500, 185_000, 1_850_000)}
 
 
@@ -83,17 +83,18 @@ def one(kind: str, size: int, write_usd: bool) -> dict[str, float]:
         t4 = time.perf_counter()
         if write_usd:
             save_shot(result, folder / "out.usdc")
-        t5 = time.perf_counter()
+            t5 = time.perf_counter()
+            save_shot(result, folder / "out.usda")
+            t6 = time.perf_counter()
+            out.update(write_usdc_s=t5 - t4, write_usda_s=t6 - t5)
     out.update(read_recipe_s=t1 - t0, read_shot_s=t2 - t1, apply_s=t3 - t2, check_s=t4 - t3)
-    if write_usd:
-        out["write_usdc_s"] = t5 - t4
     out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--usd", action="store_true", help="also time writing .usdc")
+    parser.add_argument("--usd", action="store_true", help="also time writing .usdc and .usda")
     parser.add_argument("--one", nargs=2, metavar=("KIND", "SIZE"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:

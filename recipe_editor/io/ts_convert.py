@@ -12,13 +12,14 @@ from it, after checking that they give what ``Ts.Spline.Eval`` gives.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable
 
 import numpy as np
 from pxr import Tf, Ts
 
-from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
+from recipe_editor.core.ts import INTERP_CODES, ExtrapMode, Extrapolation, Interp, Knot, Spline
 
 __all__ = ["from_ts", "to_ts"]
 
@@ -40,7 +41,9 @@ _EXTRAP_TO_TS = {
 _EXTRAP_FROM_TS = {str(v): k for k, v in _EXTRAP_TO_TS.items()}
 
 
+@functools.lru_cache(maxsize=256)
 def _extrap_to_ts(extrap: Extrapolation) -> Ts.Extrapolation:
+    # Cached (a shot's splines share a few extrapolations): Ts copies it into each spline.
     result = Ts.Extrapolation(_EXTRAP_TO_TS[ExtrapMode(extrap.mode)])
     # Ts keeps the slope in every mode; carrying it keeps the round trip exact.
     result.slope = float(extrap.slope) + 0.0
@@ -54,28 +57,31 @@ def _extrap_from_ts(extrap: Ts.Extrapolation) -> Extrapolation:
     return Extrapolation(_EXTRAP_FROM_TS[key], float(extrap.slope))
 
 
-def _knot_to_ts(knot: Knot) -> Ts.Knot:
-    # "+ 0.0" writes a negative zero (a mirrored 0 from a recipe's negative scale) as 0.
-    tk = Ts.Knot()
-    tk.SetTime(float(knot.time) + 0.0)
-    tk.SetValue(float(knot.value) + 0.0)
-    if knot.pre_value is not None:
-        tk.SetPreValue(float(knot.pre_value) + 0.0)
-    tk.SetNextInterpolation(_INTERP_TO_TS[Interp(knot.next_interp)])
-    tk.SetPreTanWidth(float(knot.pre_tan_width))
-    tk.SetPreTanSlope(float(knot.pre_tan_slope) + 0.0)
-    tk.SetPostTanWidth(float(knot.post_tan_width))
-    tk.SetPostTanSlope(float(knot.post_tan_slope) + 0.0)
-    return tk
+#: Ts interpolation of each ``KnotColumns.interp`` code.
+_INTERP_CODES_TO_TS = tuple(_INTERP_TO_TS[mode] for mode in INTERP_CODES)
 
 
 def to_ts(spline: Spline) -> Ts.Spline:
     """A double-valued Bezier ``Ts.Spline`` holding exactly ``spline``'s knots."""
     ts = Ts.Spline()
     ts.SetCurveType(Ts.CurveTypeBezier)
-    with Ts.AntiRegressionAuthoringSelector(Ts.AntiRegressionNone):
-        for knot in spline.knots:
-            ts.SetKnot(_knot_to_ts(knot))
+    c = spline.columns
+    if len(c):
+        # From the columns, one Ts call per knot: a shot of millions of knots is written at
+        # the speed of the binding. "+ 0.0" writes a negative zero (a mirrored 0 from a
+        # recipe's negative scale) as 0; widths are >= 0 and kept as they are.
+        pre_values = [pv if d else None
+                      for pv, d in zip((c.pre_value + 0.0).tolist(), c.dual.tolist(), strict=True)]
+        interps = [_INTERP_CODES_TO_TS[i] for i in c.interp.tolist()]
+        knot, set_knot = Ts.Knot, ts.SetKnot
+        with Ts.AntiRegressionAuthoringSelector(Ts.AntiRegressionNone):
+            # Positional: Knot(typeName, curveType, time, nextInterp, value, preValue,
+            # customData, preTanWidth, preTanSlope, postTanWidth, postTanSlope); None is unset.
+            for t, i, v, pv, pw, ps, qw, qs in zip(
+                    (c.time + 0.0).tolist(), interps, (c.value + 0.0).tolist(), pre_values,
+                    c.pre_tan_width.tolist(), (c.pre_tan_slope + 0.0).tolist(),
+                    c.post_tan_width.tolist(), (c.post_tan_slope + 0.0).tolist(), strict=True):
+                set_knot(knot("double", None, t, i, v, pv, None, pw, ps, qw, qs))
     ts.SetPreExtrapolation(_extrap_to_ts(spline.pre_extrap))
     ts.SetPostExtrapolation(_extrap_to_ts(spline.post_extrap))
     return ts

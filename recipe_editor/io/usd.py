@@ -18,6 +18,7 @@ import errno
 import json
 import os
 import re
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,7 @@ import numpy as np
 
 from recipe_editor.core.rig import Rig
 from recipe_editor.core.shot import BakedAvar, Shot
-from recipe_editor.core.ts import Interp, Spline
+from recipe_editor.core.ts import INTERP_CODES, Interp, Spline
 from recipe_editor.io.atomic import atomic_write_via
 from recipe_editor.io.errors import LoadError, Problem
 from recipe_editor.io.usd_stack import LayerStack, LayerUse, first_line, tf_error_messages
@@ -39,6 +40,8 @@ FALLBACK_ROOT = "character"
 
 _ESCAPE = re.compile(r"_x([0-9A-F]{4}|[0-9A-F]{6})_")
 _PLAIN = re.compile(r"[A-Za-z0-9_]")
+#: A name no character of which is escaped (unless it holds ``_x``, which may start an escape).
+_PLAIN_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def joint_to_prim_name(joint: str) -> str:
@@ -51,6 +54,8 @@ def joint_to_prim_name(joint: str) -> str:
     """
     if not joint:
         raise ValueError("an empty joint name has no USD prim name")
+    if _PLAIN_NAME.fullmatch(joint) and "_x" not in joint:
+        return joint
     out = []
     for i, ch in enumerate(joint):
         if (ch == "_" and _ESCAPE.match(joint, i)) or not _PLAIN.fullmatch(ch) or (
@@ -112,36 +117,38 @@ def write_usd(shot: Shot, path: str | os.PathLike[str], *, layout: str | None = 
         raise ValueError(f"the {layout!r} USD layout needs the shot's rig, and shot character "
                          f"{shot.character!r} names none")
     suffix = Path(path).suffix.lower()
-    layer, stage, root = new_shot_stage(shot, suffix)
+    layer, root = new_shot_layer(shot, suffix)
     if rig is not None and layout == "joints":
         from recipe_editor.io.usd_layout import write_joint_layout
 
-        write_joint_layout(stage, root, shot, rig)
+        write_joint_layout(layer, root, shot, rig)
     elif rig is not None and layout == "skel":
         from recipe_editor.io.usd_skel_layout import write_skel_layout
 
-        write_skel_layout(stage, root, shot, rig)
+        write_skel_layout(layer, root, shot, rig)
     else:
-        for name, avar in shot.avars.items():
-            author_avar_attribute(stage, root.GetPath(), name, avar)
+        author_avars(layer, root.path, shot.avars.items())
     set_layer_data(layer, shot, layout)
     atomic_write_via(path, lambda tmp: _export(layer, tmp), suffix=suffix)
 
 
-def new_shot_stage(shot: Shot, suffix: str) -> tuple[Any, Any, Any]:
-    """An anonymous layer, its stage and the default prim (the character), timed as ``shot``."""
-    from pxr import Sdf, Usd
+def new_shot_layer(shot: Shot, suffix: str) -> tuple[Any, Any]:
+    """An anonymous layer timed as ``shot`` and the spec of its default prim (the character).
+
+    Shots are authored on the layer (``Sdf``) rather than through a stage: a stage recomposes
+    on every edit, which made writing tens of thousands of avars take minutes.
+    """
+    from pxr import Sdf
 
     layer = Sdf.Layer.CreateAnonymous(f"shot{suffix}")
-    stage = Usd.Stage.Open(layer)
     root_name = joint_to_prim_name(shot.character) if shot.character else FALLBACK_ROOT
-    root = stage.DefinePrim(Sdf.Path.absoluteRootPath.AppendChild(root_name))
-    stage.SetDefaultPrim(root)
-    stage.SetTimeCodesPerSecond(float(shot.fps))
-    stage.SetFramesPerSecond(float(shot.fps))
-    stage.SetStartTimeCode(float(shot.start))
-    stage.SetEndTimeCode(float(shot.end))
-    return layer, stage, root
+    root = Sdf.PrimSpec(layer, root_name, Sdf.SpecifierDef)
+    layer.defaultPrim = root_name
+    layer.timeCodesPerSecond = float(shot.fps)
+    layer.framesPerSecond = float(shot.fps)
+    layer.startTimeCode = float(shot.start)
+    layer.endTimeCode = float(shot.end)
+    return layer, root
 
 
 def avar_prim_path(root_path: Any, name: str) -> tuple[Any, str]:
@@ -153,41 +160,67 @@ def avar_prim_path(root_path: Any, name: str) -> tuple[Any, str]:
     return prim_path, attr_name
 
 
-def author_avar_attribute(stage: Any, root_path: Any, name: str, avar: Spline | BakedAvar) -> None:
-    """Avar ``name`` as a custom ``double`` attribute under ``root_path`` (version-1 layout)."""
+def define_prim_spec(layer: Any, path: Any, known: dict[Any, Any] | None = None) -> Any:
+    """The prim spec at ``path`` in ``layer``, defined (``def``, typeless) with every missing
+    ancestor, as ``Usd.Stage.DefinePrim`` would; ``known`` remembers the specs found or made
+    (it saves a layer look-up for each avar of the same joint)."""
     from pxr import Sdf
 
-    prim_path, attr_name = avar_prim_path(root_path, name)
-    prim = stage.GetPrimAtPath(prim_path) or stage.DefinePrim(prim_path)
-    attr = prim.CreateAttribute(attr_name, Sdf.ValueTypeNames.Double, custom=True)
-    author_avar(attr, avar)
+    known = {} if known is None else known
+    spec = known.get(path) or layer.GetPrimAtPath(path)
+    if not spec:
+        parent = define_prim_spec(layer, path.GetParentPath(), known)
+        spec = Sdf.PrimSpec(parent, path.name, Sdf.SpecifierDef)
+    known[path] = spec
+    return spec
+
+
+def author_avars(layer: Any, root_path: Any, avars: Iterable[tuple[str, Spline | BakedAvar]]
+                 ) -> None:
+    """Each avar as a custom ``double`` attribute under ``root_path`` (version-1 layout),
+    in one change block: the cost grows linearly with avars and knots."""
+    from pxr import Sdf
+
+    double, varying = Sdf.ValueTypeNames.Double, Sdf.VariabilityVarying
+    known: dict[Any, Any] = {}
+    with Sdf.ChangeBlock():
+        for name, avar in avars:
+            prim_path, attr_name = avar_prim_path(root_path, name)
+            prim = define_prim_spec(layer, prim_path, known)
+            author_avar(Sdf.AttributeSpec(prim, attr_name, double, varying, True), avar)
 
 
 def author_avar(attr: Any, avar: Spline | BakedAvar) -> None:
-    """``avar`` on ``attr`` (a ``double``): a spline knot for knot, or time samples."""
-    from pxr import Sdf
-
+    """``avar`` on attribute spec ``attr`` (a ``double``): a spline knot for knot, or time
+    samples."""
     from recipe_editor.io.ts_convert import to_ts
 
     if isinstance(avar, BakedAvar):
-        # Straight to the layer: 2-3x faster than attr.Set for a million samples.
-        layer = attr.GetStage().GetEditTarget().GetLayer()
-        attr_path = attr.GetPath()
-        with Sdf.ChangeBlock():
-            values = (avar.values + 0.0).tolist()  # a negative zero is written as 0
-            for t, v in zip((avar.times + 0.0).tolist(), values, strict=True):
-                layer.SetTimeSample(attr_path, t, v)
-    elif not avar.knots:
+        layer, attr_path = attr.layer, attr.path
+        values = (avar.values + 0.0).tolist()  # a negative zero is written as 0
+        for t, v in zip((avar.times + 0.0).tolist(), values, strict=True):
+            layer.SetTimeSample(attr_path, t, v)
+    elif not avar.knot_count:
         # OpenUSD before 26 cannot parse the text of a spline without knots (Blender 5.0
         # ships 25.08): keep what the spline holds, its extrapolation, in customData.
         from recipe_editor.io.shot_json import spline_to_json
 
-        attr.SetCustomDataByKey(EMPTY_SPLINE_KEY, json.dumps(spline_to_json(avar)))
+        attr.customData = _custom_data(EMPTY_SPLINE_KEY, json.dumps(spline_to_json(avar)))
     else:
         attr.SetSpline(to_ts(avar))
         hidden = _hidden_tangents(avar)
         if hidden:
-            attr.SetCustomDataByKey(f"{CUSTOM_KEY}:tangents", json.dumps(hidden))
+            attr.customData = _custom_data(f"{CUSTOM_KEY}:tangents", json.dumps(hidden))
+
+
+def _custom_data(key: str, value: str) -> dict[str, Any]:
+    """``customData`` holding only ``value`` at ``key``, its ``:`` nesting dictionaries as in
+    ``Usd.Object.SetCustomDataByKey`` (and ``GetCustomDataByKey``, which reads it)."""
+    *outer, last = key.split(":")
+    data: dict[str, Any] = {last: value}
+    for name in reversed(outer):
+        data = {name: data}
+    return data
 
 
 def set_layer_data(layer: Any, shot: Shot, layout: str) -> None:
@@ -237,21 +270,30 @@ def _export(layer: Any, tmp: str) -> None:
     raise OSError(code, f"{first}{more}")
 
 
+_CURVE_CODE = INTERP_CODES.index(Interp.CURVE)
+
+
 def _hidden_tangents(spline: Spline) -> list[list[Any]]:
     """Tangents ``.usda`` text drops (those of non-curve segments), to keep them anyway.
 
     Ts does not evaluate them, but an animator who flips a segment back to curve
     expects the old tangent back; each entry is ``[time, "pre"|"post", width, slope]``.
     """
+    c = spline.columns
+    curve = c.interp == _CURVE_CODE
+    if curve.all():  # the common case, and one test for it: every segment is a curve
+        return []
+    after_curve = np.concatenate([[True], curve[:-1]])
+    pre = ~after_curve & ((c.pre_tan_width != 0) | (c.pre_tan_slope != 0))
+    post = ~curve & ((c.post_tan_width != 0) | (c.post_tan_slope != 0))
     out: list[list[Any]] = []
-    prev_curve = True
-    for k in spline.knots:
-        if not prev_curve and (k.pre_tan_width or k.pre_tan_slope):
-            out.append([k.time, "pre", k.pre_tan_width, k.pre_tan_slope])
-        curve = Interp(k.next_interp) is Interp.CURVE
-        if not curve and (k.post_tan_width or k.post_tan_slope):
-            out.append([k.time, "post", k.post_tan_width, k.post_tan_slope])
-        prev_curve = curve
+    for i in np.flatnonzero(pre | post).tolist():
+        if pre[i]:
+            out.append([float(c.time[i]), "pre", float(c.pre_tan_width[i]),
+                        float(c.pre_tan_slope[i])])
+        if post[i]:
+            out.append([float(c.time[i]), "post", float(c.post_tan_width[i]),
+                        float(c.post_tan_slope[i])])
     return out
 
 

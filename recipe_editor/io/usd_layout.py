@@ -27,7 +27,7 @@ from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.usd import (
     author_avar,
-    author_avar_attribute,
+    author_avars,
     avar_prim_path,
     collect_attributes,
     joint_to_prim_name,
@@ -63,12 +63,13 @@ def up_axis(rig: Rig) -> str:
     return "Y" if str(rig.metadata.get("up_axis", "Z")).upper() == "Y" else "Z"
 
 
-def set_stage_axes(stage: Any, rig: Rig) -> None:
-    """``upAxis`` from :func:`up_axis` and ``metersPerUnit`` 1 (glTF's metres; our rigs')."""
+def set_layer_axes(layer: Any, rig: Rig) -> None:
+    """``upAxis`` from :func:`up_axis` and ``metersPerUnit`` 1 (glTF's metres; our rigs'), as
+    ``UsdGeom.SetStageUpAxis`` and ``SetStageMetersPerUnit`` author them."""
     from pxr import UsdGeom
 
-    UsdGeom.SetStageUpAxis(stage, up_axis(rig))
-    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    layer.pseudoRoot.SetInfo(UsdGeom.Tokens.upAxis, up_axis(rig))
+    layer.pseudoRoot.SetInfo(UsdGeom.Tokens.metersPerUnit, 1.0)
 
 
 def joint_paths(rig: Rig, root_path: Any) -> dict[str, Any]:
@@ -87,53 +88,93 @@ def _is_op_avar(joint: Joint, channel: str, avar: Spline | BakedAvar) -> bool:
     return channel in joint.channels and not empty
 
 
-def write_joint_layout(stage: Any, root: Any, shot: Shot, rig: Rig) -> None:
-    """Author ``shot`` on ``stage`` as ``rig``'s joints under ``root`` (the default prim).
+def write_joint_layout(layer: Any, root: Any, shot: Shot, rig: Rig) -> None:
+    """Author ``shot`` on ``layer`` as ``rig``'s joints under ``root`` (the default prim's spec).
 
-    Raises ``ValueError`` when an avar of a joint the rig lacks would land on a joint prim
-    (its path is a joint's), which reading back could not tell apart.
+    The specs are those ``UsdGeom.Xform.Define`` and its ``Add...Op`` calls author, in their
+    order, made on the layer in one change block so the cost grows linearly with avars and
+    knots. Raises ``ValueError``, authoring nothing, when an avar of a joint the rig lacks
+    would land on a joint prim (its path is a joint's), which reading back could not tell
+    apart.
     """
-    from pxr import Gf, Sdf, UsdGeom
+    from pxr import Gf, Sdf, Vt
 
-    set_stage_axes(stage, rig)
-    root.SetTypeName("Xform")
-    paths = joint_paths(rig, root.GetPath())
-    double = UsdGeom.XformOp.PrecisionDouble
+    paths = joint_paths(rig, root.path)
+    joint_prims = {p: name for name, p in paths.items()}
+    custom: dict[str, list[str]] = {}
     handled: set[str] = set()
     for j in rig.joints:
-        xf = UsdGeom.Xform.Define(stage, paths[j.name])
-        xf.AddTranslateOp(double, "rest").Set(Gf.Vec3d(*j.offset.tolist()))
-        adders = {"tx": xf.AddTranslateXOp, "ty": xf.AddTranslateYOp, "tz": xf.AddTranslateZOp,
-                  "rz": xf.AddRotateZOp, "ry": xf.AddRotateYOp, "rx": xf.AddRotateXOp}
-        for channels in (_TRANSLATE_ORDER, None, _ROTATE_ORDER):
-            if channels is None:
-                w, x, y, z = rest_quaternion(j)
-                xf.AddOrientOp(double, "rest").Set(Gf.Quatd(w, x, y, z))
-                continue
-            for c in channels:
-                name = f"{j.name}.{c}"
-                avar = shot.avars.get(name)
-                if avar is not None and _is_op_avar(j, c, avar):
-                    author_avar(adders[c](double).GetAttr(), avar)
-                    handled.add(name)
-        if np.any(j.rest_scale != 1.0):
-            xf.AddScaleOp(double, "rest").Set(Gf.Vec3d(*j.rest_scale.tolist()))
-        prim = xf.GetPrim()
-        for name, avar in shot.avars.items():
-            joint, _, attr = name.rpartition(".")
-            if joint == j.name and name not in handled:
-                author_avar(prim.CreateAttribute(attr, Sdf.ValueTypeNames.Double, custom=True),
-                            avar)
+        for c in j.channels:
+            name = f"{j.name}.{c}"
+            avar = shot.avars.get(name)
+            if avar is not None and _is_op_avar(j, c, avar):
                 handled.add(name)
-    joint_prims = {p: name for name, p in paths.items()}
-    for name, avar in shot.avars.items():
-        if name in handled:
-            continue
-        prim_path, _ = avar_prim_path(root.GetPath(), name)
+    for name in shot.avars:
+        if name not in handled:
+            joint = name.rpartition(".")[0]
+            if joint in paths:
+                custom.setdefault(joint, []).append(name)
+                handled.add(name)
+    others = [(name, avar) for name, avar in shot.avars.items() if name not in handled]
+    for name, _ in others:
+        prim_path, _ = avar_prim_path(root.path, name)
         if prim_path in joint_prims:
             raise ValueError(f"avar {name!r} would be written on joint {joint_prims[prim_path]!r}"
                              "'s prim; rename it or write the 'avars' USD layout")
-        author_avar_attribute(stage, root.GetPath(), name, avar)
+
+    set_layer_axes(layer, rig)
+    root.typeName = "Xform"
+    types = Sdf.ValueTypeNames
+    with Sdf.ChangeBlock():
+        for j in rig.joints:
+            parent = layer.GetPrimAtPath(paths[j.name].GetParentPath())
+            prim = Sdf.PrimSpec(parent, paths[j.name].name, Sdf.SpecifierDef, "Xform")
+            ops = _XformOps(prim)
+            ops.add(REST_TRANSLATE, types.Double3).default = Gf.Vec3d(*j.offset.tolist())
+            for c in _TRANSLATE_ORDER:
+                _author_channel(ops, j, c, shot)
+            w, x, y, z = rest_quaternion(j)
+            ops.add(REST_ORIENT, types.Quatd).default = Gf.Quatd(w, x, y, z)
+            for c in _ROTATE_ORDER:
+                _author_channel(ops, j, c, shot)
+            if np.any(j.rest_scale != 1.0):
+                ops.add(REST_SCALE, types.Double3).default = Gf.Vec3d(*j.rest_scale.tolist())
+            ops.order.default = Vt.TokenArray(ops.names)
+            for name in custom.get(j.name, ()):
+                attr = Sdf.AttributeSpec(prim, name.rpartition(".")[2], types.Double,
+                                         Sdf.VariabilityVarying, True)
+                author_avar(attr, shot.avars[name])
+    author_avars(layer, root.path, others)
+
+
+class _XformOps:
+    """A joint prim spec's xform op attributes, and its ``xformOpOrder`` made after the first
+    op as ``UsdGeom.Xformable.AddXformOp`` makes it (its value is set once, at the end)."""
+
+    def __init__(self, prim: Any) -> None:
+        self.prim = prim
+        self.names: list[str] = []
+        self.order: Any = None
+
+    def add(self, name: str, type_name: Any) -> Any:
+        from pxr import Sdf, UsdGeom
+
+        attr = Sdf.AttributeSpec(self.prim, name, type_name, Sdf.VariabilityVarying, False)
+        self.names.append(name)
+        if self.order is None:
+            self.order = Sdf.AttributeSpec(self.prim, UsdGeom.Tokens.xformOpOrder,
+                                           Sdf.ValueTypeNames.TokenArray,
+                                           Sdf.VariabilityUniform, False)
+        return attr
+
+
+def _author_channel(ops: _XformOps, joint: Joint, channel: str, shot: Shot) -> None:
+    """Channel ``channel``'s op on ``joint``'s prim, carrying its avar, when it poses it."""
+    from pxr import Sdf
+
+    avar = shot.avars.get(f"{joint.name}.{channel}")
+    if avar is not None and _is_op_avar(joint, channel, avar):
+        author_avar(ops.add(CHANNEL_OPS[channel], Sdf.ValueTypeNames.Double), avar)
 
 
 def is_joint_prim(prim: Any) -> bool:

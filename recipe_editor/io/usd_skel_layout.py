@@ -20,8 +20,8 @@ from recipe_editor.core.rig import Rig, forward_kinematics
 from recipe_editor.core.shot import BakedAvar, Shot
 from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
-from recipe_editor.io.usd import author_avar_attribute, joint_to_prim_name
-from recipe_editor.io.usd_layout import set_stage_axes
+from recipe_editor.io.usd import author_avars, joint_to_prim_name
+from recipe_editor.io.usd_layout import set_layer_axes
 
 SKELETON = "Skeleton"
 ANIMATION = "Animation"
@@ -82,11 +82,22 @@ def _decompose(local: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, np.stack([w, x, y, z], axis=-1), s
 
 
-def write_skel_layout(stage: Any, root: Any, shot: Shot, rig: Rig) -> None:
-    """Author ``shot`` on ``stage`` as UsdSkel under ``root`` (the default prim)."""
+def write_skel_layout(layer: Any, root: Any, shot: Shot, rig: Rig) -> None:
+    """Author ``shot`` on ``layer`` as UsdSkel under ``root`` (the default prim's spec): the
+    skeleton through a stage, then, that stage closed, the avars on the layer alone
+    (:func:`~recipe_editor.io.usd.author_avars`: linear in avars and knots)."""
+    from pxr import Usd
+
+    set_layer_axes(layer, rig)
+    _author_skeleton(Usd.Stage.Open(layer), root.path, shot, rig)
+    author_avars(layer, root.path.AppendChild(AVARS_SCOPE), shot.avars.items())
+
+
+def _author_skeleton(stage: Any, root_path: Any, shot: Shot, rig: Rig) -> None:
+    """The skeleton, its animation, the bound mesh and the (empty) avars scope on ``stage``."""
     from pxr import Gf, UsdGeom, UsdSkel, Vt
 
-    set_stage_axes(stage, rig)
+    root = stage.GetPrimAtPath(root_path)
     root.SetTypeName("SkelRoot")
     skel = UsdSkel.Skeleton.Define(stage, root.GetPath().AppendChild(SKELETON))
     joints = Vt.TokenArray(joint_tokens(rig))
@@ -113,9 +124,7 @@ def write_skel_layout(stage: Any, root: Any, shot: Shot, rig: Rig) -> None:
     binding.CreateAnimationSourceRel().SetTargets([anim.GetPath()])
     if getattr(rig, "skin", None) is not None:
         _bind_mesh(stage, root, skel, rig)
-    scope = UsdGeom.Scope.Define(stage, root.GetPath().AppendChild(AVARS_SCOPE))
-    for name, avar in shot.avars.items():
-        author_avar_attribute(stage, scope.GetPath(), name, avar)
+    UsdGeom.Scope.Define(stage, root.GetPath().AppendChild(AVARS_SCOPE))
 
 
 def _bind_world(rig: Rig, rest_world: np.ndarray) -> np.ndarray:
