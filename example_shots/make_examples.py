@@ -495,10 +495,11 @@ def fox_example(glb: Path) -> tuple[Shot, Rig, Recipe]:
     extracted from its Walk: the tail sways after the body (``Torso2.rz``), later and wider
     down the chain. Both clips are one cycle, so both shots loop."""
     from recipe_editor.core.extraction import extract_ingredient
-    from recipe_editor.io.character import clip_shot, read_character
+    from recipe_editor.io.character import clip_shot, looping_shot, read_character
 
     character = read_character(glb)
-    walk = replace(clip_shot(character, "Walk"), loop=True)
+    # Each clip closes its loop with its first pose again: one cycle is every key but that.
+    walk = looping_shot(clip_shot(character, "Walk"))
     # The walk's sway cycle is 32 frames: the tail lags the body by about a quarter of it.
     extraction = extract_ingredient(walk, FOX_SOURCE, list(FOX_TARGETS), min_shift=0.0,
                                     max_shift=14.0, name="tail_sway")
@@ -506,7 +507,7 @@ def fox_example(glb: Path) -> tuple[Shot, Rig, Recipe]:
                     character=character.rig.character,
                     description="Extracted from the Quaternius fox's Walk clip: the tail "
                     "(Tail2-Tail8.rz) sways after the body's Torso2.rz.")
-    gallop = clip_shot(character, "Gallop")
+    gallop = looping_shot(clip_shot(character, "Gallop"))
     rig = character.rig
     rig_file = f"{rig.name}.rig.json"
     if rig.skin is not None:
@@ -514,7 +515,7 @@ def fox_example(glb: Path) -> tuple[Shot, Rig, Recipe]:
     metadata = {**gallop.metadata, "source": {**gallop.metadata["source"], "file": glb.name},
                 "rig": rig_file, "recipe": FOX_RECIPE,
                 "credit": "Fox by Quaternius, Ultimate Animated Animal Pack (CC0 1.0)"}
-    shot = replace(gallop, name=FOX_SHOT, loop=True, metadata=metadata)
+    shot = replace(gallop, name=FOX_SHOT, metadata=metadata)
     return shot, rig, recipe
 
 

@@ -36,11 +36,26 @@ def test_the_fox_opens_with_its_skin_and_its_recipe() -> None:
     assert min(fits) > 0.9
 
 
+def test_the_gallop_is_one_cycle_of_the_clip_without_its_closing_key() -> None:
+    """The Gallop's 18 keys close the loop (the last is the first pose again): the shot
+    holds 17 frames, and one period on from its first frame is the clip's last key."""
+    from recipe_editor.io.character import clip_shot, read_character
+
+    shot, _ = load_shot_and_rig(FOX / "fox_gallop.json")
+    clip = clip_shot(read_character(FOX / "quaternius_fox.glb"), "Gallop")
+    assert (shot.start, shot.end, shot.loop) == (0.0, 16.0, True)
+    assert clip.end == 17.0
+    for name, avar in shot.avars.items():
+        keys = clip.avars[name].values
+        assert np.array_equal(avar.values, keys[:-1]), name
+        assert abs(keys[-1] - keys[0]) <= 1e-4 * max(1.0, float(np.ptp(keys))), name
+
+
 def test_the_tail_sways_after_the_body_later_down_the_chain() -> None:
     shot, _ = load_shot_and_rig(FOX / "fox_gallop.json")
     recipe = load_recipe(RESOURCES / "recipes" / "fox_gallop_tail.json")
     applied = applied_shot(recipe, shot)
-    period = shot.end - shot.start  # one cycle, first and last key the same pose
+    period = shot.end - shot.start + 1.0  # one cycle: frame end + 1 is frame start again
     t = np.arange(0.0, period, 0.05)
     body = applied.avars["Torso2.rz"].eval(t)
     lags = []

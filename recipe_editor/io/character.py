@@ -14,6 +14,8 @@ The readers (``io/gltf.py``, ``io/bvh.py``, ``io/usdskel.py``) each give a
   is then resampled);
 - ``keys="all"`` makes every sample a baked key; ``keys="reduce"`` fits each avar
   with a regular spline of few knots within a tolerance of every sample.
+
+:func:`looping_shot` makes such a shot one cycle of a loop.
 """
 
 from __future__ import annotations
@@ -46,6 +48,9 @@ DEFAULT_FPS = 24.0
 DEFAULT_TOLERANCE_DEG = 0.05
 #: ... and translations within this fraction of the character's size.
 TRANSLATION_TOLERANCE = 1e-4
+#: A looping clip's last frame repeats its first pose when every avar's two values differ by
+#: at most this fraction of max(1, its range) (keys are float32: a step is far more).
+LOOP_CLOSE_TOLERANCE = 1e-4
 #: Suffixes of the character files the readers take.
 GLTF_SUFFIXES = (".glb", ".gltf")
 BVH_SUFFIXES = (".bvh",)
@@ -396,6 +401,31 @@ def clip_shot(character: Character, clip_name: str | None = None, *,
     return Shot(fps=rate, start=0.0, end=float(max(t.size - 1, 0)),
                 character=character.rig.character, avars=avars, loop=False,
                 metadata=metadata, name=clip.name)
+
+
+def looping_shot(shot: Shot) -> Shot:
+    """``shot`` (every avar baked on its frames) as one cycle of a loop, ``loop`` set.
+
+    A looping shot's frame ``end + 1`` is its frame ``start`` again
+    (``docs/shot-format.md``).  A clip that closes its loop with a last key repeating
+    the first pose (how glTF and BVH clips usually loop) holds that pose twice: the
+    last frame is dropped, else the cycle would be a frame long and hold the pose for a
+    frame at every seam.  A clip that does not close keeps every frame.
+    """
+    from dataclasses import replace
+
+    baked = [a for a in shot.avars.values() if isinstance(a, BakedAvar) and a.times.size]
+    frames = shot.frames()
+    closes = frames.size >= 2 and len(baked) == len(shot.avars) and all(
+        a.times.size == frames.size and np.array_equal(a.times, frames)
+        and abs(float(a.values[-1] - a.values[0]))
+        <= LOOP_CLOSE_TOLERANCE * max(1.0, float(np.ptp(a.values)))
+        for a in baked)
+    if not closes:
+        return replace(shot, loop=True)
+    avars: dict[str, Avar] = {name: BakedAvar(a.times[:-1], a.values[:-1])
+                              for name, a in shot.avars.items() if isinstance(a, BakedAvar)}
+    return replace(shot, end=float(frames[-2]), avars=avars, loop=True)
 
 
 # ---------------------------------------------------------------- reading by suffix

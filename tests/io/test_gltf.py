@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 from recipe_editor.core.rig import forward_kinematics
 from recipe_editor.core.shot import BakedAvar
 from recipe_editor.core.skinning import bind_world, skin_points
-from recipe_editor.io.character import character_size, clip_shot
+from recipe_editor.io.character import character_size, clip_shot, looping_shot
 from recipe_editor.io.errors import LoadError
 from recipe_editor.io.gltf import _Reader, read_gltf
 from tests.io.gltf_builder import Builder, two_bone
@@ -59,6 +59,32 @@ def test_each_clip_reproduces_its_known_answer_csv(entry: dict, characters: dict
     errors = [np.max(np.abs(shot.avars[h].eval(frames) - data[:, k]))
               for k, h in enumerate(header[1:], start=1)]
     assert max(errors) < KNOWN_ANSWER_DEG, dict(zip(header[1:], errors, strict=True))
+
+
+@pytest.mark.parametrize("entry", [e for e in GLTF_CLIPS if e["loop"]],
+                         ids=[e["file"] for e in GLTF_CLIPS if e["loop"]])
+def test_a_looping_clip_is_one_cycle_without_its_closing_key(entry: dict,
+                                                             characters: dict) -> None:
+    """A looping shot's frame ``end + 1`` is its first frame again: a clip whose last key
+    repeats its first pose loses that key, so the cycle is as long as the data set's
+    period (its CSV holds one cycle), with no frame held twice at the seam."""
+    shot = clip_shot(characters[entry["asset"].split("_")[0]], entry["clip"])
+    loop = looping_shot(shot)
+    assert loop.loop and loop.start == 0.0
+    assert loop.end - loop.start + 1.0 == entry["frames"]
+    header, data = read_xyz(entry["xyz_file"])
+    for k, h in enumerate(header[1:], start=1):
+        avar = loop.avars[h]
+        assert isinstance(avar, BakedAvar) and avar.times.size == entry["frames"]
+        # The CSVs hold 4 decimals.
+        assert np.max(np.abs(avar.values - data[:, k])) < KNOWN_ANSWER_DEG, h
+
+
+def test_a_clip_that_does_not_close_keeps_every_key(characters: dict) -> None:
+    death = clip_shot(characters["qfox"], "Death")  # ends lying down
+    loop = looping_shot(death)
+    assert loop.loop and (loop.start, loop.end) == (death.start, death.end)
+    assert all(a == death.avars[n] for n, a in loop.avars.items())
 
 
 def test_fox_eating_tail_is_the_issue_known_answer(characters: dict) -> None:
