@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.fft
@@ -46,8 +46,10 @@ from recipe_editor.core.recipe_types import (
 from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.ts import ExtrapMode, Spline
 
-#: The default search window is this fraction of the shot length (of the period for a loop) ...
+#: The default search window is this fraction of the shot length ...
 DEFAULT_WINDOW_FRACTION = 0.25
+#: ... or, for a loop, of its period: the whole cycle, every lag once ...
+LOOP_WINDOW_FRACTION = 0.5
 #: ... but never more than this many seconds either way.
 DEFAULT_WINDOW_CAP_SECONDS = 2.0
 #: Other NCC peaks at least this fraction of the best one are candidate shifts too: the
@@ -61,6 +63,10 @@ CONTINUITY_TIE = 0.25
 #: one that fits clearly better than all others wins outright.
 NEAR_RESIDUAL = 2.0
 NEAR_R2 = 0.005
+#: Searching a loop's whole cycle, a target after the first chooses among the candidates
+#: within this fraction of the period of the previous target's shift (if it has any):
+#: neighbours down a chain are delayed alike.
+CHAIN_REACH_FRACTION = 0.25
 #: Fits below this r2 are reported as warnings.
 LOW_R2 = 0.9
 #: The fractional shift is refined to this many frames.
@@ -264,25 +270,27 @@ def _is_flat(x: np.ndarray) -> bool:
 @dataclass(frozen=True)
 class _Window:
     """The search window: integer lags ``lo..hi`` (samples), the same in frames
-    (``lo_frames..hi_frames``, fractional if asked), and whether it is a loop's whole cycle."""
+    (``lo_frames..hi_frames``, fractional if asked), whether it is a loop's whole cycle, and
+    the shifts asked for (``min_shift..max_shift``, unbounded where not given)."""
 
     lo: int
     hi: int
     lo_frames: float
     hi_frames: float
     full_cycle: bool
+    asked: tuple[float, float] = (-math.inf, math.inf)
 
 
 def _window(grid: _Grid, fps: float, min_shift: float | None, max_shift: float | None) -> _Window:
     n = grid.times.size
     if grid.period is not None:
         hard_lo, hard_hi = -((n - 1) // 2), n // 2
-        length = grid.period
+        reach = LOOP_WINDOW_FRACTION * grid.period
     else:
         # Pearson correlation over fewer than half the frames is too noisy to trust.
         hard_lo, hard_hi = -(n // 2 - 1), n // 2 - 1
-        length = grid.end - grid.start
-    half = min(DEFAULT_WINDOW_FRACTION * length, DEFAULT_WINDOW_CAP_SECONDS * fps)
+        reach = DEFAULT_WINDOW_FRACTION * (grid.end - grid.start)
+    half = min(reach, DEFAULT_WINDOW_CAP_SECONDS * fps)
     lo_f = -half if min_shift is None else float(min_shift)
     hi_f = half if max_shift is None else float(max_shift)
     if not (math.isfinite(lo_f) and math.isfinite(hi_f)):
@@ -299,7 +307,8 @@ def _window(grid: _Grid, fps: float, min_shift: float | None, max_shift: float |
     lo_frames = max(lo_f, hard_lo * grid.dt)
     hi_frames = min(hi_f, hard_hi * grid.dt)
     full_cycle = grid.period is not None and lo == hard_lo and hi == hard_hi
-    return _Window(lo, hi, lo_frames, hi_frames, full_cycle)
+    asked = (-math.inf if min_shift is None else lo_f, math.inf if max_shift is None else hi_f)
+    return _Window(lo, hi, lo_frames, hi_frames, full_cycle, asked)
 
 
 def _prefix(a: np.ndarray) -> np.ndarray:
@@ -713,11 +722,13 @@ def extract_ingredient(
         lags = np.arange(lo - 1, hi + 2)
         corr = _Correlation(x, d[active], periodic, int(np.max(np.abs(lags))))
         ncc_all = corr.ncc(lags)
-        rows, cols = _peak_candidates(ncc_all)
+        rows, cols = _peak_candidates(ncc_all, wrapped=win.full_cycle)
         k = lags[cols].astype(float)
         sign = np.where(ncc_all[rows, cols] < 0, -1.0, 1.0)
-        b_lo = np.maximum((k - 1.0) * grid.dt, win.lo_frames)
-        b_hi = np.minimum((k + 1.0) * grid.dt, win.hi_frames)
+        b_lo, b_hi = (k - 1.0) * grid.dt, (k + 1.0) * grid.dt
+        if not win.full_cycle:
+            # A whole cycle has no edge: a lag past its last one is its first.
+            b_lo, b_hi = np.maximum(b_lo, win.lo_frames), np.minimum(b_hi, win.hi_frames)
 
         if linear is not None:
             lf = _refine_linear(corr.around(rows, k), k, sign, b_lo, b_hi, grid.dt)
@@ -747,7 +758,9 @@ def extract_ingredient(
             fits = _Fits(rows, k, s_c, fit_ncc, bf.scale, bf.offset, bf.r2, bf.rms)
 
         cycle = float(n * grid.dt) if periodic else None
-        choice = _choose_along_chain(fits, active.size, cycle)
+        choice = _choose_along_chain(fits, active.size, cycle,
+                                     unwrap=win.asked if win.full_cycle else None)
+        fits = replace(fits, shift=choice.shift)
         for r, i in enumerate(active):
             c = choice.chosen[r]
             shift[i], ncc[i], scale[i] = fits.shift[c], fits.ncc[c], fits.scale[c]
@@ -815,14 +828,15 @@ class _Fits:
     rms: np.ndarray
 
 
-def _peak_candidates(ncc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _peak_candidates(ncc: np.ndarray, wrapped: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(row, column) of every candidate shift, rows ascending: per row, the local maxima of
     ``|ncc|`` inside the window whose peak (interpolated between lags) reaches
     ``AMBIGUITY_RATIO`` of the row's best.
 
-    The first and last columns are the lags just outside the window.  The best is always a
-    candidate.  Of two peaks of one sign two lags apart (a wiggle on one broad
-    peak) only the higher is kept.
+    The first and last columns are the lags just outside the window; ``wrapped`` (the
+    window is a loop's whole cycle) makes them the window's other end, so a peak there is
+    found once.  The best is always a candidate.  Of two peaks of one sign two lags apart
+    (a wiggle on one broad peak) only the higher is kept.
     """
     a = np.abs(ncc)
     mid, before, after = a[:, 1:-1], a[:, :-2], a[:, 2:]
@@ -830,8 +844,9 @@ def _peak_candidates(ncc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     # the window do not count: a peak on its edge is a local maximum of the window.
     local = mid >= after
     local &= mid > before
-    local[:, 0] = mid[:, 0] >= after[:, 0] if mid.shape[1] > 1 else True
-    local[:, -1] = mid[:, -1] > before[:, -1] if mid.shape[1] > 1 else True
+    if not wrapped:
+        local[:, 0] = mid[:, 0] >= after[:, 0] if mid.shape[1] > 1 else True
+        local[:, -1] = mid[:, -1] > before[:, -1] if mid.shape[1] > 1 else True
     rows, cols = np.nonzero(local)
     cols = cols + 1
     # A fast motion's true peak can fall between lags, its samples well below it: compare
@@ -859,12 +874,14 @@ def _peak_candidates(ncc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @dataclass(frozen=True)
 class _Choice:
     """Per active target: the candidate chosen, the other eligible ones (the nearest to it
-    first), the target whose shift it continues (-1 for none) and why it was chosen."""
+    first), the target whose shift it continues (-1 for none) and why it was chosen; per
+    candidate, its shift as reported (on a whole cycle, the alias continuing the chain)."""
 
     chosen: list[int]
     others: list[list[int]]
     anchor: list[int]
     reason: list[str]
+    shift: np.ndarray
 
 
 def _distance(a: np.ndarray | float, b: float, cycle: float | None) -> np.ndarray:
@@ -872,7 +889,18 @@ def _distance(a: np.ndarray | float, b: float, cycle: float | None) -> np.ndarra
     return np.minimum(dist, cycle - dist) if cycle is not None else dist
 
 
-def _choose_along_chain(fits: _Fits, count: int, cycle: float | None) -> _Choice:
+def _alias(s: np.ndarray, ref: float, cycle: float, bounds: tuple[float, float]
+           ) -> np.ndarray:
+    """Each shift ``s + j * cycle`` nearest ``ref`` within ``bounds`` (``s`` if none is)."""
+    lo, hi = bounds
+    a = s + cycle * np.round((ref - s) / cycle)
+    a = np.where(a > hi, a - cycle * np.ceil((a - hi) / cycle), a)
+    a = np.where(a < lo, a + cycle * np.ceil((lo - a) / cycle), a)
+    return np.where((a >= lo) & (a <= hi), a, s)
+
+
+def _choose_along_chain(fits: _Fits, count: int, cycle: float | None, *,
+                        unwrap: tuple[float, float] | None = None) -> _Choice:
     """Choose each target's shift among its candidates, walking down the chain.
 
     Only candidates that fit nearly as well as the target's best (``NEAR_RESIDUAL``,
@@ -882,15 +910,30 @@ def _choose_along_chain(fits: _Fits, count: int, cycle: float | None) -> _Choice
     nearest the previous target's shift (the first target: nearest 0).  Those about as
     near as it (farther by at most ``CONTINUITY_TIE`` of the distance between the two)
     tie, and the scale keeps the previous target's sign (the first: positive).
-    ``cycle`` (a loop's length in frames) makes distances circular.
+    ``cycle`` (a loop's length in frames) makes distances circular.  With ``unwrap`` (the
+    search covered the whole cycle, so a shift ``s`` is also ``s + cycle``; the bounds of the
+    shifts asked for) each target's candidates are reported as the alias nearest the
+    previous target's shift (the first: nearest 0) within those bounds, so delays keep
+    growing down the chain past half a cycle and beyond.  Unbounded (no shifts asked
+    for), a target after the first chooses among its candidates within
+    ``CHAIN_REACH_FRACTION`` of a cycle of the previous target's shift (the others, when
+    they fit about as well or better, are still listed); when none is, the chain breaks
+    and the target chooses as the first.
     """
     starts = np.searchsorted(fits.row, np.arange(count + 1))
     sign = np.where(fits.ncc < 0, -1.0, 1.0)
     quality = fits.r2
     ref_shift, ref_sign, anchor = 0.0, 1.0, -1
-    out = _Choice([], [], [], [])
+    out = _Choice([], [], [], [], fits.shift.copy())
     for r in range(count):
         idx = np.arange(starts[r], starts[r + 1])
+        beyond = idx[:0]
+        if unwrap == (-math.inf, math.inf) and cycle is not None and anchor >= 0:
+            reach = _distance(fits.shift[idx], ref_shift, cycle) <= CHAIN_REACH_FRACTION * cycle
+            if reach.any():
+                idx, beyond = idx[reach], idx[~reach]
+            else:  # The chain breaks here: this target starts afresh, as the first does.
+                ref_shift, ref_sign, anchor = 0.0, 1.0, -1
         reason = "only"
         if idx.size == 1:
             c = int(idx[0])
@@ -905,16 +948,28 @@ def _choose_along_chain(fits: _Fits, count: int, cycle: float | None) -> _Choice
             c = int(idx[np.argmin(np.where(kept if kept.any() else near, dist, np.inf))])
             reason = "sign" if kept.any() and (near & ~kept).any() else "nearest"
             idx = idx[eligible]
-        rest = [int(j) for j in idx if j != c]
+        if unwrap is not None and cycle is not None:
+            own = slice(starts[r], starts[r + 1])
+            out.shift[own] = _alias(out.shift[own], ref_shift, cycle, unwrap)
+        # Beyond reach and never chosen, but said when about as good as the choice, or better.
+        near_c = (1.0 - quality[beyond]) <= NEAR_RESIDUAL * (1.0 - quality[c]) + NEAR_R2
+        rest = [int(j) for j in (*idx, *beyond[near_c]) if j != c]
+        if reason == "only" and rest:
+            reason = "reach"
         # They all fit about as well: the nearest to the chosen shift first, then the smaller.
         rest.sort(key=lambda j: (round(float(_distance(fits.shift[j], float(fits.shift[c]),
-                                                       cycle)), 3), abs(float(fits.shift[j]))))
+                                                       cycle)), 3), abs(float(out.shift[j]))))
         out.chosen.append(c)
         out.others.append(rest)
         out.anchor.append(anchor)
         out.reason.append(reason)
-        ref_shift, ref_sign, anchor = float(fits.shift[c]), float(sign[c]), r
+        ref_shift, ref_sign, anchor = float(out.shift[c]), float(sign[c]), r
     return out
+
+
+def _frames(shift: float) -> str:
+    """A shift as a warning shows it: signed, two decimals, never ``-0.00``."""
+    return f"{round(float(shift), 2) + 0.0:+.2f}"
 
 
 def _ambiguity_warning(avar: str, fits: _Fits, c: int, others: list[int], reason: str,
@@ -925,18 +980,20 @@ def _ambiguity_warning(avar: str, fits: _Fits, c: int, others: list[int], reason
     mirrored = (fits.ncc[j] < 0) != (fits.ncc[c] < 0)
     motion = (f"the motion mirrors itself about {apart:.1f} frames on" if mirrored
               else f"the motion repeats about every {apart:.1f} frames")
-    where = (f"{previous[0]}'s {previous[1]:+.2f}" if previous is not None else "0")
+    where = (f"{previous[0]}'s {_frames(previous[1])}" if previous is not None else "0")
     why = {
         "nearest": f"as the nearest to {where}",
         "sign": f"as about as near to {where} and keeping "
                 + (f"{previous[0]}'s sign" if previous is not None else "a positive scale"),
+        "reach": f"as the only one within a quarter cycle of {where}",
     }[reason]
     more = len(others) - 1
     also = f"; {more} more candidate{'s' if more > 1 else ''}" if more else ""
     return (
-        f"{avar}: the shift is ambiguous: {fits.shift[j]:+.2f} frames (scale "
-        f"{fits.scale[j]:.3f}, r2 {fits.r2[j]:.3f}) fits nearly as well as {fits.shift[c]:+.2f} "
-        f"(scale {fits.scale[c]:.3f}, r2 {fits.r2[c]:.3f}): {motion}; chose {fits.shift[c]:+.2f} "
+        f"{avar}: the shift is ambiguous: {_frames(fits.shift[j])} frames (scale "
+        f"{fits.scale[j]:.3f}, r2 {fits.r2[j]:.3f}) fits nearly as well as "
+        f"{_frames(fits.shift[c])} (scale {fits.scale[c]:.3f}, r2 {fits.r2[c]:.3f}): {motion}; "
+        f"chose {_frames(fits.shift[c])} "
         f"{why}{also} (set min/max shift to pick another)"
     )
 

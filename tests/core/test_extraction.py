@@ -562,6 +562,56 @@ def test_random_cyclic_chains_are_recovered_past_half_a_period(
         assert row.scale == pytest.approx(scale, rel=0.015), (row, chain)
 
 
+@pytest.mark.parametrize(("period", "values"), [
+    (17.0, [12.0, 3.0, -9.0, -4.0, 6.0]),  # the fox's gallop: a stride of 17 frames
+    (24.0, [10.0, 8.0, -2.0, -12.0, -5.0, 4.0]),
+    (31.0, [15.0, -3.0, 2.0, -11.0]),
+])
+def test_a_loop_of_one_stroke_is_searched_over_its_whole_cycle(
+        period: float, values: list[float]) -> None:
+    """A tail whose delays run from 0.4 to 0.65 of the loop's one stroke: the default window
+    covers the whole cycle, and each shift comes back as the alias continuing the chain
+    (past half the period, where ``s - period`` fits as well), found once each."""
+    source = stroke_spline(period, values)
+    shot = Shot(fps=30, start=0, end=period - 1, loop=True)
+    fractions = [0.4, 0.45, 0.49, 0.52, 0.56, 0.6, 0.65]
+    chain = [(f * period, 0.4 + 0.1 * i, 0.0) for i, f in enumerate(fractions)]
+    example, names = applied_chain(source, shot, chain)
+    ex = extract_ingredient(example, "root.rz", names)
+    for row, (shift, scale, _) in zip(ex.rows, chain, strict=True):
+        assert row.shift == pytest.approx(shift, abs=0.15), row
+        assert row.scale == pytest.approx(scale, rel=0.015), row
+        assert row.alternatives == (), row
+    assert ex.warnings == []
+    # Bounds asked for keep every shift inside them.
+    bounded = extract_ingredient(example, "root.rz", names, min_shift=-period / 2,
+                                 max_shift=period / 2)
+    for row, (shift, _, _) in zip(bounded.rows, chain, strict=True):
+        assert -period / 2 <= row.shift <= period / 2
+        assert (row.shift - shift) % period == pytest.approx(0.0, abs=0.15) or \
+            (row.shift - shift) % period == pytest.approx(period, abs=0.15), row
+
+
+def test_a_loop_searched_whole_keeps_the_chain_and_lists_a_far_better_fit() -> None:
+    """A joint whose exact fit is half a cycle from its neighbours (mirrored): searched over
+    the whole loop, it takes the shift within a quarter cycle of the previous target's,
+    and lists the far one with its numbers; the chain goes on from there, not from the far
+    fit (which would put the next joint a whole cycle away)."""
+    period = 40.0
+    source = stroke_spline(period, [10.0, 6.0, -7.0, -6.0])
+    shot = Shot(fps=30, start=0, end=period - 1, loop=True)
+    chain = [(1.0, 1.0, 0.0), (21.0, -1.2, 0.0), (4.0, 1.4, 0.0)]
+    example, names = applied_chain(source, shot, chain)
+    ex = extract_ingredient(example, "root.rz", names)
+    assert [r.shift for r in ex.rows] == pytest.approx([1.0, 1.0, 4.0], abs=0.15)
+    assert [r.scale > 0 for r in ex.rows] == [True, True, True]
+    (far,) = ex.rows[1].alternatives
+    assert far.shift == pytest.approx(21.0 - period, abs=0.01)
+    assert far.scale == pytest.approx(-1.2, rel=1e-3) and far.r2 > 0.9999 > ex.rows[1].r2
+    (warning,) = ex.warnings
+    assert warning.startswith("seg1.rz") and "only one within a quarter cycle" in warning
+
+
 def test_cyclic_chain_rows_and_warnings_name_the_other_candidates() -> None:
     """A symmetric 20-frame sway: a shift s fits as well as s - 10 mirrored and s +- 20."""
     source = stroke_spline(20.0, [10.0, -10.0], cycles=4)
