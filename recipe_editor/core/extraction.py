@@ -17,7 +17,8 @@ For a source avar and its target avars the two-step algorithm of the
    fit as well; the targets, in chain order, choose by continuity with the one
    before (:func:`_choose_along_chain`).
 2. **Scale and offset.** The 2x2 linear least-squares fit of the target against
-   the source evaluated at ``t - shift``.
+   the source evaluated at ``t - shift`` as applying the recipe reads it (a baked
+   source as the curve spline the engine fits to its samples, :func:`_applied_source`).
 
 A looping clip (the source's extrapolation loops, or ``shot.loop``) is treated
 as the periodic signal it is: correlation and fractional evaluation wrap
@@ -74,6 +75,9 @@ SHIFT_TOLERANCE = 1e-3
 
 #: A high-passed source is filtered at this many samples per frame (see _fine_filtered_source).
 FILTER_OVERSAMPLING = 8
+#: The curve a baked source is applied as is read at this many samples per frame, joined
+#: linearly (see _applied_curve): within about 0.05% of its range of the curve itself.
+CURVE_OVERSAMPLING = 16
 #: With a high-pass, a non-looping fit skips this many cutoff periods at each end of the shot.
 EDGE_TRIM = 0.5
 #: Shorter shots (or loops) hold too few frames to correlate.
@@ -615,6 +619,29 @@ def _fine_filtered_source(source: Avar, grid: _Grid, cutoff: float
             lambda u: _interp_uniform(twice, t0, step, u, periodic))
 
 
+def _applied_source(source: Avar, shot: Shot) -> Avar:
+    """The source as applying a recipe reads it: a baked one is the sparse curve spline the
+    engine fits to its samples and copies (``core.recipe.filtered_source``); a spline is
+    copied as it is."""
+    if not isinstance(source, BakedAvar) or source.times.size < 2:
+        return source
+    from recipe_editor.core.recipe import filtered_source
+
+    return filtered_source(Ingredient("extracted", "source"), source, shot)
+
+
+def _applied_curve(curve: Avar, grid: _Grid) -> Callable[[np.ndarray], np.ndarray]:
+    """A function: times -> ``curve`` at those times, from ``CURVE_OVERSAMPLING`` samples per
+    grid step joined linearly (held outside a plain shot's grid, wrapped around a loop)."""
+    step = grid.dt / CURVE_OVERSAMPLING
+    n = grid.times.size
+    periodic = grid.period is not None
+    count = n * CURVE_OVERSAMPLING if periodic else (n - 1) * CURVE_OVERSAMPLING + 1
+    t0 = float(grid.times[0])
+    fine = _eval_avar(curve, t0 + step * np.arange(count), grid)
+    return lambda u: _interp_uniform(fine, t0, step, u, periodic)
+
+
 def _check_names(shot: Shot, source: str, targets: Sequence[str]) -> None:
     known = shot.avars
     unknown = [a for a in (source, *targets) if a not in known]
@@ -678,8 +705,13 @@ def extract_ingredient(
     d_raw = np.stack([_sample_on_grid(a, grid) for a in tgt_avars])
     filt = Filter("highpass", float(highpass)) if highpass is not None else None
     twice: Callable[[np.ndarray], np.ndarray] | None = None
+    # A baked source is applied as a curve fitted to its samples, which runs above and below
+    # their linear joins between them (a fast clip's peaks by a few percent of its range):
+    # step 2 (and a filter) read that curve, so that what extraction finds is what applying
+    # the recipe reproduces.
+    applied = _applied_source(src_avar, shot)
     if filt is not None:
-        x, filtered_sampler, twice = _fine_filtered_source(src_avar, grid, filt.cutoff_period)
+        x, filtered_sampler, twice = _fine_filtered_source(applied, grid, filt.cutoff_period)
         d = np.stack([_highpass(row, filt.cutoff_period, grid) for row in d_raw])
     else:
         x, d = x_raw, d_raw
@@ -705,9 +737,11 @@ def extract_ingredient(
     trim = EDGE_TRIM * filt.cutoff_period if filt is not None else 0.0
     if filt is not None:
         linear, sampler = None, filtered_sampler
+        fit_sampler = sampler
     else:
         linear = _grid_samples(src_avar, grid)
         sampler = _source_sampler(src_avar, grid, linear)
+        fit_sampler = sampler if applied is src_avar else _applied_curve(applied, grid)
     shift = np.zeros(m)
     ncc = np.zeros(m)
     scale = np.zeros(m)
@@ -733,6 +767,14 @@ def extract_ingredient(
         if linear is not None:
             lf = _refine_linear(corr.around(rows, k), k, sign, b_lo, b_hi, grid.dt)
             fits = _Fits(rows, k, lf.shift, lf.corr, lf.scale, lf.offset, lf.r2, lf.rms)
+            if fit_sampler is not sampler:
+                # Step 2 against the curve the samples are applied as, at the shift found.
+                mask = _overlap_mask(grid, (k - 1.0) * grid.dt, (k + 1.0) * grid.dt)
+                s_fit = fit_sampler(t[None, :] - lf.shift[:, None])
+                bf = _BruteFit(d[active][rows], s_fit, mask)
+                bf.refit_offset(d_raw[active][rows], s_fit, mask)
+                fits = replace(fits, ncc=bf.corr, scale=bf.scale, offset=bf.offset, r2=bf.r2,
+                               rms=bf.rms)
         else:
             mask = _overlap_mask(grid, (k - 1.0) * grid.dt, (k + 1.0) * grid.dt, trim)
             d_c = d[active][rows]
@@ -746,7 +788,7 @@ def extract_ingredient(
             fpar = objective(par)
             s_c = np.where(fpar > fbest, par, best)
             # Step 2: least squares against the source sampled at t - shift.
-            s_fit = sampler(t[None, :] - s_c[:, None])
+            s_fit = fit_sampler(t[None, :] - s_c[:, None])
             bf = _BruteFit(d_c, s_fit, mask)
             if twice is not None:
                 # The target was filtered once more than the source it is compared with: its

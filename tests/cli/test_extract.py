@@ -182,12 +182,23 @@ def test_real_subprocess_round_trip(tmp_path: Path) -> None:
 
 def test_a_tiny_negative_offset_is_written_and_printed_as_zero(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """The husky's tail while walking is a pure scaled copy: offsets of a few -1e-6 degrees,
-    which rounding to 1e-4 used to write as -0.0."""
-    walk = DATA / "qhusky_tail_Walk.csv"
+    """Pure scaled copies of a keyed source, a few -1e-6 degrees off: offsets that rounding
+    to 1e-4 used to write as -0.0."""
+    from recipe_editor.core.ts import Knot, Spline
+
+    t = np.arange(0.0, 48.0)
+    source = Spline(tuple(Knot(float(k), float(v), pre_tan_width=2.0, post_tan_width=2.0)
+                          for k, v in zip(range(0, 48, 6), [0, 8, -3, 5, -9, 2, 7, -4],
+                                          strict=True)))
+    avars: dict = {"root.rz": source}
+    names = [f"seg{i}.rz" for i in range(4)]
+    for i, name in enumerate(names):
+        avars[name] = BakedAvar(t, (0.6 + 0.3 * i) * source.eval(t) - 2e-6 * (i + 1))
+    shot_path = tmp_path / "copies.json"
+    save_shot(Shot(fps=24, start=0, end=47, avars=avars), shot_path)
     out = tmp_path / "r.json"
-    assert main(["extract", str(walk), "--source", "Tail2.rz", "--targets",
-                 "Tail3.rz,Tail4.rz,Tail5.rz,Tail6.rz", "-o", str(out)]) == 0
+    assert main(["extract", str(shot_path), "--source", "root.rz", "--targets",
+                 ",".join(names), "-o", str(out)]) == 0
     raw = [t["offset"] for t in json.loads(out.read_text())["ingredients"][0]["targets"]]
     assert raw == [0.0, 0.0, 0.0, 0.0]
     assert all(np.copysign(1.0, v) > 0 for v in raw)

@@ -17,7 +17,7 @@ from recipe_editor.core.extraction import (
     loop_period,
 )
 from recipe_editor.core.recipe import transform_spline
-from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.shot import Avar, BakedAvar, Shot
 from recipe_editor.core.ts import ExtrapMode, Extrapolation, Interp, Knot, Spline
 
 # Shifts grow down the chain (fractional), scales span 0.6 to 1.8, one target is mirrored.
@@ -114,8 +114,8 @@ def test_a_loop_is_fitted_on_every_frame_across_the_wrap() -> None:
     ex = extract_ingredient(looped, "a.rz", ["b.rz", "c.rz", "d.rz"], min_shift=-24,
                             max_shift=24)
     assert [r.shift for r in ex.rows] == pytest.approx([5.0, 20.5, -23.0], abs=0.02)
-    assert ex.rows[0].r2 == pytest.approx(1.0, abs=1e-9)
-    assert all(r.r2 > 0.999 for r in ex.rows)
+    # Fitted against the curve the samples are applied as (within 0.5% of them): not 1.
+    assert all(r.r2 > 0.9999 for r in ex.rows)
 
 
 def turn(t: np.ndarray) -> np.ndarray:
@@ -165,7 +165,8 @@ def linear_spline(t: np.ndarray, v: np.ndarray) -> Spline:
 
 def test_closed_form_refinement_matches_search_on_exact_evaluation() -> None:
     """A baked source (closed-form sub-frame refinement) and the same samples as a linear
-    spline (golden-section search over exact spline evaluation) give the same answer."""
+    spline (golden-section search over exact spline evaluation) give the same shift; the
+    baked source's scale, offset and r2 are those of the curve it is applied as."""
     rng = np.random.default_rng(5)
     t = np.arange(1.0, 241.0)
     early = {"root.rz": BakedAvar(t, noisy(swim(t), rng))}
@@ -176,7 +177,8 @@ def test_closed_form_refinement_matches_search_on_exact_evaluation() -> None:
         as_spline = shot.with_avar("root.rz", linear_spline(src.times, src.values))
         a = extract_ingredient(shot, "root.rz", NAMES)
         b = extract_ingredient(as_spline, "root.rz", NAMES)
-        assert_same_rows(a.rows, b.rows)
+        assert_same_shifts(a.rows, b.rows)
+        assert_fitted_to_the_applied_curve(shot, a.rows)
     # And circularly: the loop's samples as a looping linear spline closed at the seam.
     period = 192.0
     loop = chain_shot(12, motion=lambda u: loop_swim(u, period), times=np.arange(0.0, period),
@@ -185,18 +187,43 @@ def test_closed_form_refinement_matches_search_on_exact_evaluation() -> None:
     closed = linear_spline(np.append(src.times, period), np.append(src.values, src.values[0]))
     repeat = Extrapolation(ExtrapMode.LOOP_REPEAT)
     as_spline = loop.with_avar("root.rz", closed.with_(pre_extrap=repeat, post_extrap=repeat))
-    assert_same_rows(extract_ingredient(loop, "root.rz", NAMES).rows,
-                     extract_ingredient(as_spline, "root.rz", NAMES).rows)
+    rows = extract_ingredient(loop, "root.rz", NAMES).rows
+    assert_same_shifts(rows, extract_ingredient(as_spline, "root.rz", NAMES).rows)
+    assert_fitted_to_the_applied_curve(loop, rows)
 
 
-def assert_same_rows(rows_a: Sequence[ExtractionRow], rows_b: Sequence[ExtractionRow]) -> None:
-    """The two extractions agree to the refinement's tolerance."""
+def assert_fitted_to_the_applied_curve(shot: Shot, rows: Sequence[ExtractionRow]) -> None:
+    """Each row's scale, offset and r2 are the least squares of its target against the
+    spline the engine applies for the baked source (``core.recipe.filtered_source``), read
+    exactly at ``t - shift`` over the frames the fit uses (every frame of a loop; in a plain
+    shot those reading inside it for every shift within a frame)."""
+    from recipe_editor.core.recipe import filtered_source
+    from recipe_editor.core.recipe_types import Ingredient
+
+    curve = filtered_source(Ingredient("i", "root.rz"), shot.avars["root.rz"], shot)
+    t = shot.frames()
+    for row in rows:
+        if shot.loop:
+            inside = np.ones(t.size, dtype=bool)
+        else:
+            k = round(row.shift)
+            inside = (t - (k + 1) >= shot.start - 1e-9) & (t - (k - 1) <= shot.end + 1e-9)
+        x = curve.eval(t[inside] - row.shift)
+        y = shot.avars[row.avar].eval(t[inside])
+        a = np.vstack([x, np.ones(x.size)]).T
+        (scale, offset), *_ = np.linalg.lstsq(a, y, rcond=None)
+        r2 = 1.0 - np.sum((a @ (scale, offset) - y) ** 2) / np.sum((y - y.mean()) ** 2)
+        # The curve is read from 16 samples per frame joined linearly.
+        assert row.scale == pytest.approx(scale, rel=1e-3), row
+        assert row.offset == pytest.approx(offset, abs=1e-3 * np.ptp(y)), row
+        assert row.r2 == pytest.approx(r2, abs=1e-4), row
+
+
+def assert_same_shifts(rows_a: Sequence[ExtractionRow], rows_b: Sequence[ExtractionRow]
+                       ) -> None:
+    """The two extractions find the same shifts, to the refinement's tolerance."""
     for ra, rb in zip(rows_a, rows_b, strict=True):
         assert ra.shift == pytest.approx(rb.shift, abs=2e-3)
-        assert ra.scale == pytest.approx(rb.scale, rel=1e-4)
-        assert ra.offset == pytest.approx(rb.offset, abs=1e-3)
-        assert ra.r2 == pytest.approx(rb.r2, abs=1e-6)
-        assert ra.ncc == pytest.approx(rb.ncc, abs=1e-6)
 
 
 def smooth_spline(times: np.ndarray, values: np.ndarray, loop: bool = False) -> Spline:
@@ -403,29 +430,34 @@ def test_a_looping_source_spline_over_several_cycles_is_correlated_as_it_plays()
     assert row.offset == pytest.approx(2.0, abs=0.1)
 
 
-def bundled_pairs(*, keyed_sources: bool) -> list[tuple[str, str]]:
-    """(recipe stem, example shot path) for every bundled recipe on the shot of its character,
-    keeping those whose sources in that shot are keyframed splines or those whose sources
-    are baked samples (a character's clip, every key a sample)."""
-    from recipe_editor.core.ts import Spline
+def bundled_pairs() -> list[tuple[str, str]]:
+    """(recipe stem, example shot path) for every bundled recipe, on the shot of its
+    character (keyed sources, and the fox's baked clip: every key a sample)."""
     from recipe_editor.io.recipe_json import load_recipe
     from recipe_editor.io.shots import load_shot
     from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
 
     # Shots sit in example_shots/ or, with their character's own files, in a folder of it.
-    shots = {(shot := load_shot(p)).character: (p.relative_to(EXAMPLE_SHOTS).as_posix(), shot)
+    shots = {load_shot(p).character: p.relative_to(EXAMPLE_SHOTS).as_posix()
              for p in sorted(EXAMPLE_SHOTS.rglob("*.json")) if not p.name.endswith(".rig.json")}
-    pairs = []
-    for p in sorted((RESOURCES / "recipes").glob("*.json")):
-        recipe = load_recipe(p)
-        path, shot = shots[recipe.character]
-        keyed = all(isinstance(shot.avars.get(ing.source), Spline) for ing in recipe.ingredients)
-        if keyed == keyed_sources:
-            pairs.append((p.stem, path))
-    return pairs
+    return [(p.stem, shots[load_recipe(p).character])
+            for p in sorted((RESOURCES / "recipes").glob("*.json"))]
 
 
-@pytest.mark.parametrize(("recipe_stem", "shot_stem"), bundled_pairs(keyed_sources=True))
+def test_the_round_trip_covers_every_bundled_recipe_and_a_baked_source() -> None:
+    from recipe_editor.io.recipe_json import load_recipe
+    from recipe_editor.io.shots import load_shot
+    from recipe_editor.resources import EXAMPLE_SHOTS, RESOURCES
+
+    pairs = bundled_pairs()
+    assert len(pairs) == len(list((RESOURCES / "recipes").glob("*.json"))) >= 6
+    baked = [r for r, p in pairs if any(
+        isinstance(load_shot(EXAMPLE_SHOTS / p).avars[ing.source], BakedAvar)
+        for ing in load_recipe(RESOURCES / "recipes" / f"{r}.json").ingredients)]
+    assert baked == ["fox_gallop_tail"]
+
+
+@pytest.mark.parametrize(("recipe_stem", "shot_stem"), bundled_pairs())
 def test_every_bundled_recipe_is_recovered_from_the_shot_it_animates(
         recipe_stem: str, shot_stem: str) -> None:
     """Apply the bundled recipe to its example shot, then extract each ingredient back from
@@ -516,7 +548,7 @@ def symmetric_stroke(rng: np.random.Generator, keys: int) -> list[float]:
     return half + [-v for v in half]
 
 
-def applied_chain(source: Spline, shot: Shot, targets: Sequence[tuple[float, float, float]]
+def applied_chain(source: Avar, shot: Shot, targets: Sequence[tuple[float, float, float]]
                   ) -> tuple[Shot, list[str]]:
     """``shot`` with targets ``seg<i>.rz`` authored by a recipe of (shift, scale, offset)."""
     from recipe_editor.core.recipe import applied_shot
@@ -590,6 +622,26 @@ def test_a_loop_of_one_stroke_is_searched_over_its_whole_cycle(
         assert -period / 2 <= row.shift <= period / 2
         assert (row.shift - shift) % period == pytest.approx(0.0, abs=0.15) or \
             (row.shift - shift) % period == pytest.approx(period, abs=0.15), row
+
+
+@pytest.mark.parametrize("loop", [True, False])
+def test_a_fast_baked_source_applied_at_fractional_shifts_comes_back(loop: bool) -> None:
+    """A baked source of a few samples per stroke (a 17-frame gallop) is applied as the
+    curve the engine fits to its samples, which runs up to a few percent of its range off
+    their linear joins between frames; a target shifted by a fraction of a frame reads
+    it there.  Extraction fits that curve: the scales come back within 0.1%, not 2% high."""
+    period = 17.0
+    t = np.arange(0.0, period if loop else 6 * period)
+    src = loop_swim(t, period, (1, 2, 3))
+    shot = Shot(fps=30, start=0, end=float(t[-1]), loop=loop,
+                avars={"root.rz": BakedAvar(t, src)})
+    chain = [(0.5, 0.4, 1.0), (1.3, 0.6, 0.0), (2.25, 0.8, -1.0), (3.7, 1.1, 0.0)]
+    example, names = applied_chain(shot.avars["root.rz"], shot, chain)
+    ex = extract_ingredient(example, "root.rz", names)
+    for row, (shift, scale, _) in zip(ex.rows, chain, strict=True):
+        assert row.shift == pytest.approx(shift, abs=0.01), row
+        assert row.scale == pytest.approx(scale, rel=1e-3), row
+        assert row.r2 > 0.99999, row
 
 
 def test_a_loop_searched_whole_keeps_the_chain_and_lists_a_far_better_fit() -> None:

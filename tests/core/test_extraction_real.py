@@ -150,12 +150,13 @@ def test_follow_through_lag_grows_down_the_fox_tail_while_eating() -> None:
     assert 1.5 < shifts[0] < 2.5 and 8.0 < shifts[-1] < 9.5
     assert all(r.r2 > 0.9 and r.scale > 0 for r in ex.rows)
     assert ex.warnings == []
-    # Applying the recipe back (through the engine) reproduces the tail.
+    # Applying the recipe back (through the engine, which fits the baked source with a
+    # spline) reproduces the tail as well as the fit said: the fit read that spline.
     applied = apply_recipe(Recipe("eating", (ex.ingredient,)), shot)
     t = shot.frames()
-    for row, measured in zip(ex.rows, formula_r2(shot, ex), strict=True):
-        assert measured == pytest.approx(row.r2, abs=1e-9)
-        assert r2(shot.avars[row.avar].eval(t), applied[row.avar].eval(t)) > row.r2 - 0.06
+    for row in ex.rows:
+        got = r2(shot.avars[row.avar].eval(t), applied[row.avar].eval(t))
+        assert got == pytest.approx(row.r2, abs=1e-4), row
 
 
 def test_pure_scaled_copies_get_no_invented_lag() -> None:
