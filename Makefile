@@ -16,6 +16,7 @@ run: venv sysdeps
 test: venv sysdeps
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
+	$(BIN)/mypy
 	$(BIN)/python -m pytest
 
 venv: $(STAMP)
@@ -82,9 +83,10 @@ $(TOOLS)/node_modules/gltf-validator/package.json:
 lint: venv
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
+	$(BIN)/mypy
 
 bench: venv sysdeps
 	for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) .venv-lock $(TOOLS) .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) .venv-lock $(TOOLS) .pytest_cache .ruff_cache .mypy_cache .hypothesis

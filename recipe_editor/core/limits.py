@@ -48,6 +48,7 @@ class Range:
 def finite(what: str, x: object) -> float:
     """``x`` as a float, or ``ValueError`` naming ``what`` when it is not a finite number."""
     try:
+        # Any object: float() itself is the check, its TypeError is caught below.
         v = float(x)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise ValueError(f"{what} must be a number (got {x!r})") from None

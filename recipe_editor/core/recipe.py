@@ -362,11 +362,11 @@ def _filter_and_fit(ingredient: Ingredient, spline: Spline, shifts: list[float],
         n = max(round(period / step), 4)
         _check_budget(ingredient, n, period)
         t = a + period * np.arange(n) / n
-        values = _sample(spline, t, cache)
+        samples = _sample(spline, t, cache)
         # A repeating loop climbs by ``drift`` each cycle: filter the periodic part, and keep
         # the climb only in a low-pass (it is the slowest motion there is).
         ramp = drift * (t - a) / period
-        filtered = fft_filter(values - ramp, flt.type, flt.cutoff_period, order=flt.order,
+        filtered = fft_filter(samples - ramp, flt.type, flt.cutoff_period, order=flt.order,
                               periodic=True, dt=period / n)
         keep_drift = drift if flt.type == "lowpass" else 0.0
         filtered = filtered + keep_drift * (t - a) / period
@@ -395,20 +395,22 @@ def _filter_and_fit(ingredient: Ingredient, spline: Spline, shifts: list[float],
     # reach is that line alone.
     first = float(src_times[0]) if not spline.pre_extrap.mode.is_loop else -math.inf
     last = float(src_times[-1]) if not spline.post_extrap.mode.is_loop else math.inf
-    spans = [(lo, hi, max(lo, first), min(hi, last)) for lo, hi in windows]
-    spans = [(lo, hi, a, b) if b - a >= 4 * step else (lo, hi, None, None)
-             for lo, hi, a, b in spans]
-    needed = sum(int(np.ceil((min(hi, b + reach) - max(lo, a - reach)) / step)) + 1
-                 for lo, hi, a, b in spans if a is not None)
+    # Each window, and the part of it the knots reach (None when they reach too little of it).
+    spans: list[tuple[float, float, tuple[float, float] | None]] = [
+        (lo, hi, (max(lo, first), min(hi, last)) if min(hi, last) - max(lo, first) >= 4 * step
+         else None) for lo, hi in windows]
+    needed = sum(int(np.ceil((min(hi, ab[1] + reach) - max(lo, ab[0] - reach)) / step)) + 1
+                 for lo, hi, ab in spans if ab is not None)
     _check_budget(ingredient, needed, needed * step)
     share = max(budget // len(spans) - 2, 2)
     times: list[np.ndarray] = []
     values: list[np.ndarray] = []
     slopes: list[np.ndarray] = []
-    for lo, hi, a, b in spans:
-        if a is None:
+    for lo, hi, ab in spans:
+        if ab is None:
             t, v, d = _line(spline, np.array([lo, hi]), flt.type)
         else:
+            a, b = ab
             t, v, d = _filtered_piece(spline, flt, (max(lo, a - reach), a, b,
                                                     min(hi, b + reach)), share, cache)
             ends = [x for x in (max(lo, t[0] - reach), min(hi, t[-1] + reach))
@@ -422,11 +424,11 @@ def _filter_and_fit(ingredient: Ingredient, spline: Spline, shifts: list[float],
         values.append(v)
         slopes.append(d)
     pre = post = Extrapolation(ExtrapMode.HELD)
-    lo, _, a, _ = spans[0]
-    if flt.type == "lowpass" and (a is None or a > lo):
+    lo, _, ab = spans[0]
+    if flt.type == "lowpass" and (ab is None or ab[0] > lo):
         pre = _line_extrap(spline.pre_extrap)
-    _, hi, _, b = spans[-1]
-    if flt.type == "lowpass" and (b is None or b < hi):
+    _, hi, ab = spans[-1]
+    if flt.type == "lowpass" and (ab is None or ab[1] < hi):
         post = _line_extrap(spline.post_extrap)
     # One spline of every piece, each knot's tangents a third of its neighbouring segments
     # (the fit's own rule, so every piece is kept as fitted and the joins are smooth).
@@ -446,7 +448,7 @@ def _filtered_piece(spline: Spline, flt: Filter, span: tuple[float, float, float
     src_times = spline.times
     n = max(int(np.ceil((b - a) * SAMPLES_PER_FRAME)), 1)
     dt = (b - a) / n
-    t = np.linspace(a, b, n + 1)
+    t: np.ndarray = np.linspace(a, b, n + 1)
     samples = _sample(spline, t, cache)
     before = int(np.ceil((a - lo) / dt - 1e-9))
     after = int(np.ceil((hi - b) / dt - 1e-9))

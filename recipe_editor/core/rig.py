@@ -95,6 +95,7 @@ class Joint:
             and np.array_equal(self.rest_scale, other.rest_scale)
         )
 
+    # Unhashable, as its arrays are; typeshed types __hash__ as a method, hence the ignore.
     __hash__ = None  # type: ignore[assignment]
 
 
@@ -164,6 +165,7 @@ class Fin:
         return (self.name, self.joint, self.kind) == (other.name, other.joint, other.kind) \
             and np.array_equal(self.outline, other.outline)
 
+    # Unhashable, as its arrays are; typeshed types __hash__ as a method, hence the ignore.
     __hash__ = None  # type: ignore[assignment]
 
 
@@ -180,6 +182,8 @@ class Rig:
     fins: tuple[Fin, ...] = ()
     metadata: dict[str, Any] = field(default_factory=dict)
     skin: Skin | None = None
+    #: Joint name -> its position in ``joints`` (set from them, so not compared or shown).
+    _index: dict[str, int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -219,7 +223,7 @@ class Rig:
 
     def index(self, joint: str) -> int:
         """Position of ``joint`` in ``joints`` (and in FK output); KeyError if unknown."""
-        return self._index[joint]  # type: ignore[attr-defined]
+        return self._index[joint]
 
     @property
     def joint_names(self) -> list[str]:

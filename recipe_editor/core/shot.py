@@ -108,3 +108,10 @@ class Shot:
         t = np.asarray(times, dtype=float)
         return np.stack([np.asarray(self.avars[n].eval(t), dtype=float) for n in names]) if names \
             else np.zeros((0, t.size))
+
+    def sample_keyed(self, names: list[str], times: np.ndarray) -> dict[str, np.ndarray]:
+        """Values at ``times`` of those of ``names`` the shot animates: each it holds, except
+        splines without knots (they carry no motion, so an exporter keeps the rest pose)."""
+        keyed = [n for n in names if (a := self.avars.get(n)) is not None
+                 and not (isinstance(a, Spline) and not a.knot_count)]
+        return dict(zip(keyed, self.sample(keyed, times), strict=True))

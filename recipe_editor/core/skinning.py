@@ -99,6 +99,7 @@ class Skin:
         return self.source == other.source and all(
             np.array_equal(getattr(self, n), getattr(other, n)) for n in names)
 
+    # Unhashable, as its arrays are; typeshed types __hash__ as a method, hence the ignore.
     __hash__ = None  # type: ignore[assignment]
 
 

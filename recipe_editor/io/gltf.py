@@ -47,7 +47,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, TypeGuard, get_args
 
 import numpy as np
 
@@ -65,6 +65,7 @@ from recipe_editor.core.skinning import INFLUENCES, Skin
 from recipe_editor.io.character import (
     Character,
     Clip,
+    Interpolation,
     Track,
     clean_joint_name,
     quaternions_to_euler,
@@ -108,6 +109,10 @@ def _get(obj: Any, name: str, default: Any = None) -> Any:
     if isinstance(obj, dict):
         return obj.get(name, default)
     return default
+
+
+def _is_interpolation(v: object) -> TypeGuard[Interpolation]:
+    return v in get_args(Interpolation)
 
 
 def _is_int(v: Any) -> bool:
@@ -959,7 +964,7 @@ class _Reader:
     def _track(self, a: int, s: int, sampler: Any, path: str) -> Track:
         sw = f"$.animations[{a}].samplers[{s}]"
         interp = _get(sampler, "interpolation") or "LINEAR"
-        if interp not in ("LINEAR", "STEP", "CUBICSPLINE"):
+        if not _is_interpolation(interp):
             raise self.fail(f"{sw}.interpolation", f"{interp!r} must be LINEAR, STEP or "
                             "CUBICSPLINE")
         times = self.accessor(_get(sampler, "input"), f"{sw}.input", types=("SCALAR",),
@@ -986,7 +991,7 @@ class _Reader:
                 values[:, 1] = unit
             else:
                 values = unit
-        return Track(times.astype(float), values, interp)  # type: ignore[arg-type]
+        return Track(times.astype(float), values, interp)
 
 
 def _decompose(m: np.ndarray, fail: Callable[[str], LoadError]

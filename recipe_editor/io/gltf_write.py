@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 
 from recipe_editor.core.shot import Shot
-from recipe_editor.core.ts import Spline
 from recipe_editor.io.atomic import atomic_write_bytes
 from recipe_editor.io.errors import LoadError, Problem
 
@@ -75,12 +74,6 @@ def glb_bytes(doc: dict[str, Any], binary: bytes | None) -> bytes:
     return GLB_MAGIC + struct.pack("<II", 2, 12 + len(chunks)) + chunks
 
 
-def _values(shot: Shot, names: list[str], times: np.ndarray) -> dict[str, np.ndarray]:
-    present = [n for n in names if n in shot.avars and not (
-        isinstance(shot.avars[n], Spline) and not shot.avars[n].knots)]
-    return dict(zip(present, shot.sample(present, times), strict=True))
-
-
 def clip_samples(character: Any, shot: Shot) -> tuple[np.ndarray, dict[int, np.ndarray],
                                                       dict[int, np.ndarray]]:
     """Key times (seconds), and per glTF node its rotations ``(keys, 4)`` (``xyzw``) and
@@ -97,7 +90,7 @@ def clip_samples(character: Any, shot: Shot) -> tuple[np.ndarray, dict[int, np.n
         node = character.joint_nodes.get(joint.name)
         if node is None:
             continue
-        rot = _values(shot, [f"{joint.name}.{c}" for c in ("rx", "ry", "rz")
+        rot = shot.sample_keyed([f"{joint.name}.{c}" for c in ("rx", "ry", "rz")
                              if c in joint.channels], frames)
         if rot:
             angles = np.stack([rot.get(f"{joint.name}.{c}", np.zeros(frames.size))
@@ -109,7 +102,7 @@ def clip_samples(character: Any, shot: Shot) -> tuple[np.ndarray, dict[int, np.n
             flips = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0])
             q[np.logical_xor.accumulate(flips)] *= -1.0
             rotations[node] = q
-        trans = _values(shot, [f"{joint.name}.{c}" for c in ("tx", "ty", "tz")
+        trans = shot.sample_keyed([f"{joint.name}.{c}" for c in ("tx", "ty", "tz")
                                if c in joint.channels], frames)
         if trans:
             t = np.stack([trans.get(f"{joint.name}.{c}", np.zeros(frames.size))

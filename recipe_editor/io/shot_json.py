@@ -190,7 +190,7 @@ def _schema_view(obj: dict[str, Any], file: str) -> tuple[dict[str, Any], list[P
     if not isinstance(avars, list):
         return obj, []
     problems: list[Problem] = []
-    view = []
+    view: list[Any] = []
     for i, a in enumerate(avars):
         s = a.get("spline") if isinstance(a, dict) else None
         if isinstance(s, dict) and isinstance(s.get("knots"), list):
@@ -243,8 +243,8 @@ def _rule_problems(obj: dict[str, Any], file: str) -> list[Problem]:
                 (k, kn["time"]) for k, kn in enumerate(spline["knots"])
                 if isinstance(kn, dict) and _is_num(kn.get("time"))]
             # Compared in bulk (a spline may hold millions of knots), reported one by one.
-            t = np.array([x for _, x in times], dtype=float)
-            for j in np.flatnonzero(~(t[1:] > t[:-1])).tolist():
+            knot_t = np.array([x for _, x in times], dtype=float)
+            for j in np.flatnonzero(~(knot_t[1:] > knot_t[:-1])).tolist():
                 (_, t0), (k, t1) = times[j], times[j + 1]
                 out.append(Problem(file, f"$.avars[{i}].spline.knots[{k}].time",
                                    f"knot times must increase strictly ({t1!r} after {t0!r})"))

@@ -18,6 +18,7 @@ import numpy as np
 
 from recipe_editor.core.rig import Rig, forward_kinematics
 from recipe_editor.core.shot import BakedAvar, Shot
+from recipe_editor.core.skinning import Skin
 from recipe_editor.core.ts import Spline
 from recipe_editor.io.errors import Problem
 from recipe_editor.io.usd import author_avars, joint_to_prim_name
@@ -40,10 +41,7 @@ def joint_tokens(rig: Rig) -> list[str]:
 
 
 def _values(shot: Shot, rig: Rig, times: np.ndarray) -> dict[str, np.ndarray]:
-    names = [f"{j.name}.{c}" for j in rig.joints for c in j.channels]
-    present = [n for n in names if n in shot.avars and not (
-        isinstance(shot.avars[n], Spline) and not shot.avars[n].knots)]
-    return dict(zip(present, shot.sample(present, times), strict=True))
+    return shot.sample_keyed([f"{j.name}.{c}" for j in rig.joints for c in j.channels], times)
 
 
 def sample_times(shot: Shot) -> np.ndarray:
@@ -122,8 +120,8 @@ def _author_skeleton(stage: Any, root_path: Any, shot: Shot, rig: Rig) -> None:
         s_attr.Set(Vt.Vec3hArray.FromNumpy(s.astype(np.float16)), time)
     binding = UsdSkel.BindingAPI.Apply(skel.GetPrim())
     binding.CreateAnimationSourceRel().SetTargets([anim.GetPath()])
-    if getattr(rig, "skin", None) is not None:
-        _bind_mesh(stage, root, skel, rig)
+    if rig.skin is not None:
+        _bind_mesh(stage, root, skel, rig.skin)
     UsdGeom.Scope.Define(stage, root.GetPath().AppendChild(AVARS_SCOPE))
 
 
@@ -131,19 +129,18 @@ def _bind_world(rig: Rig, rest_world: np.ndarray) -> np.ndarray:
     """Each joint's bind-pose world matrix: the inverse of the skin's inverse bind matrix
     where the skin binds the joint, else its rest world matrix."""
     out = rest_world.copy()
-    skin = getattr(rig, "skin", None)
+    skin = rig.skin
     if skin is not None:
         for b, j in enumerate(skin.bind_joints.tolist()):
             out[j] = np.linalg.inv(skin.inverse_bind[b])
     return out
 
 
-def _bind_mesh(stage: Any, root: Any, skel: Any, rig: Rig) -> None:
-    """The rig's skin as a ``Mesh`` bound to ``skel``: four influences per vertex, indexed
+def _bind_mesh(stage: Any, root: Any, skel: Any, skin: Skin) -> None:
+    """``skin`` as a ``Mesh`` bound to ``skel``: four influences per vertex, indexed
     into the skeleton's joints, its base colour as ``primvars:displayColor`` per vertex."""
     from pxr import Gf, UsdGeom, UsdSkel, Vt
 
-    skin = rig.skin
     mesh = UsdGeom.Mesh.Define(stage, root.GetPath().AppendChild(MESH))
     mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(skin.points.astype(np.float32)))
     mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(skin.faces)))

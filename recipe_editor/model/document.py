@@ -336,7 +336,7 @@ class Document:
         self._undo: list[_Step] = []
         self._pos = 0
         self._saved_pos: int | None = 0
-        self._session: _Session | None = None
+        self._session: KnotDrag | Spin | None = None
         self.last_eval_ms = (_time.perf_counter() - t0) * 1e3
 
     # ------------------------------------------------------------------ reading
@@ -380,7 +380,7 @@ class Document:
     @property
     def session(self) -> KnotDrag | Spin | None:
         """The drag or spin in progress, if any."""
-        return self._session  # type: ignore[return-value]
+        return self._session
 
     def curve(self, avar: str) -> Avar:
         """The avar's current curve: a target's applied spline, else the shot's avar."""
@@ -479,9 +479,9 @@ class Document:
     @staticmethod
     def _sample_curves(avars: Sequence[str], curves: Sequence[Avar], t: np.ndarray) -> np.ndarray:
         out = np.empty((len(avars), t.size))
-        rows = [i for i, c in enumerate(curves) if isinstance(c, Spline)]
-        if rows:
-            out[rows] = evaluate_many([curves[i] for i in rows], t)
+        splines = {i: c for i, c in enumerate(curves) if isinstance(c, Spline)}
+        if splines:
+            out[list(splines)] = evaluate_many(list(splines.values()), t)
         for i, c in enumerate(curves):
             if not isinstance(c, Spline):
                 out[i] = c.eval(t)
@@ -901,7 +901,7 @@ class Document:
         engine_cache = self._engine_cache
         for idx in _engine.dependency_order(recipe):
             ing = ingredients[idx]
-            source = applied.get(ing.source)
+            source: Avar | None = applied.get(ing.source)
             if source is None:
                 source = shot.avars[ing.source]
             # Filtered ingredients on one source with one filter share a filtered source (the
@@ -950,10 +950,10 @@ class Document:
         aa, ab = a.applied, b.applied
         out = []
         for name in dict.fromkeys(b.names + a.names):
-            ca = aa.get(name)
+            ca: Avar | None = aa.get(name)
             if ca is None:
                 ca = sa.get(name)
-            cb = ab.get(name)
+            cb: Avar | None = ab.get(name)
             if cb is None:
                 cb = sb.get(name)
             if ca is not cb:

@@ -146,6 +146,7 @@ class KnotColumns:
         return all(np.array_equal(getattr(self, name), getattr(other, name))
                    for name, _ in _COLUMN_KINDS)
 
+    # Unhashable, as its arrays are; typeshed types __hash__ as a method, hence the ignore.
     __hash__ = None  # type: ignore[assignment]
 
     @classmethod
