@@ -22,22 +22,18 @@ from __future__ import annotations
 import os
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from recipe_editor.core.rig import ROTATION_CHANNELS, TRANSLATION_CHANNELS, Joint, Rig
 from recipe_editor.core.skinning import INFLUENCES, Skin
-from recipe_editor.io.character import (
-    Character,
-    Clip,
-    Track,
-    clean_joint_name,
-    quaternions_to_euler,
-    sized_joints,
-)
 from recipe_editor.io.errors import LoadError, Problem
+
+# io.character and scipy are imported where a character is read: asking whether a shot
+# file is a character (every .usd* read and validate does) must not pay for them.
+if TYPE_CHECKING:
+    from recipe_editor.io.character import Character, Clip
 
 _GREY = (0.6, 0.6, 0.6)
 
@@ -98,6 +94,7 @@ def joint_layout_rig(path: str | os.PathLike[str]) -> Rig | None:
     None when the stage has no joint prim."""
     from pxr import Usd, UsdGeom
 
+    from recipe_editor.io.character import clean_joint_name, quaternions_to_euler, sized_joints
     from recipe_editor.io.usd import prim_name_to_joint
     from recipe_editor.io.usd_layout import (
         OP_CHANNELS,
@@ -161,6 +158,8 @@ def _matrix(m: Any) -> np.ndarray:
 
 
 def _trs(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from scipy.spatial.transform import Rotation
+
     basis = m[:3, :3]
     scale = np.linalg.norm(basis, axis=0)
     scale[scale == 0] = 1.0
@@ -188,6 +187,13 @@ def read_usdskel(path: str | os.PathLike[str]) -> Character:
 
 def _read(file: str) -> Character:
     from pxr import Usd, UsdSkel
+
+    from recipe_editor.io.character import (
+        Character,
+        clean_joint_name,
+        quaternions_to_euler,
+        sized_joints,
+    )
 
     stage = _stage(file)
     skeletons = _skeletons(stage)
@@ -241,6 +247,8 @@ def _up_axis(stage: Any) -> str:
 
 
 def _joint_names(order: list[str]) -> list[str]:
+    from recipe_editor.io.character import clean_joint_name
+
     last = [o.rsplit("/", 1)[-1] for o in order]
     out = []
     for o, short in zip(order, last, strict=True):
@@ -251,6 +259,8 @@ def _joint_names(order: list[str]) -> list[str]:
 
 def _clip(stage: Any, query: Any, order: list[str], rest: list[Any], file: str
           ) -> tuple[list[Clip], set[int], set[int]]:
+    from recipe_editor.io.character import Clip, Track, clean_joint_name
+
     anim_query = query.GetAnimQuery()
     if not anim_query:
         return [], set(), set()

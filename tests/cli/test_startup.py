@@ -59,3 +59,14 @@ def test_the_probe_sees_an_openusd_import(tmp_path: Path) -> None:
     assert status == 0
     status, modules = imported_by("validate", str(usda))
     assert status == 0 and "pxr" in modules
+
+
+def test_validating_a_usda_shot_imports_no_scipy(tmp_path: Path) -> None:
+    # Asking whether a .usda is a UsdSkel character must not load the character readers.
+    usda = tmp_path / "shot.usda"
+    status, _ = imported_by("convert", str(ROOT / "example_shots" / "fish_swim_turns.json"),
+                            str(usda))
+    assert status == 0
+    status, modules = imported_by("validate", str(usda))
+    assert status == 0
+    assert "pxr" in modules and not modules & {"scipy", "numba"}, modules & {"scipy", "numba"}
