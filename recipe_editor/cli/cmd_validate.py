@@ -28,18 +28,26 @@ def validate_file(path: str, clip: str | None = None) -> list[Problem]:
 def check_file(path: str, clip: str | None = None) -> tuple[list[Problem], list[str]]:
     """Every problem in ``path``, and for an OpenUSD shot every other layer its stage read
     (``"subLayer @./anim.usda@ (/shots/anim.usda)"``); never raises LoadError."""
-    try:
-        if is_character_file(path):
-            load_shot(path, clip=clip)
-            return [], []
-        if is_usd_path(path):
-            from recipe_editor.io.usd import read_usd_layers
+    if not is_usd_path(path):
+        try:
+            if is_character_file(path):
+                load_shot(path, clip=clip)
+                return [], []
+        except LoadError as exc:
+            return exc.problems, []
+        return _check_json(path), []
+    from recipe_editor.io.usd import read_usd_layers, sharing_checked_stages
 
+    try:
+        # The character check and the shot read compose the stage once between them.
+        with sharing_checked_stages():
+            if is_character_file(path):
+                load_shot(path, clip=clip)
+                return [], []
             _, layers = read_usd_layers(path)
             return [], [use.describe() for use in layers if use.arc != "root"]
     except LoadError as exc:
         return exc.problems, []
-    return _check_json(path), []
 
 
 def _check_json(path: str) -> list[Problem]:

@@ -48,6 +48,16 @@ def is_character_file(path: str | os.PathLike[str]) -> bool:
 def load_shot(path: str | os.PathLike[str], *, clip: str | None = None) -> Shot:
     """Read a shot from JSON or OpenUSD by extension, or one clip (``clip``, default the
     first) of a character file; raise :class:`LoadError` for anything else."""
+    if _suffix(path) in USD_SUFFIXES:
+        from recipe_editor.io.usd import sharing_checked_stages
+
+        # The character check and the shot read compose the stage once between them.
+        with sharing_checked_stages():
+            return _load_shot(path, clip)
+    return _load_shot(path, clip)
+
+
+def _load_shot(path: str | os.PathLike[str], clip: str | None) -> Shot:
     suffix = _suffix(path)
     if is_character_file(path):
         from recipe_editor.io.character import clip_shot, read_character
@@ -73,6 +83,17 @@ def load_shot_and_rig(path: str | os.PathLike[str], *, clip: str | None = None
     poses: the character's own for a character file; for a shot file, the rig file its
     metadata names beside it (``rig``, as ``import`` writes), else the bundled rig of its
     character, else None. A rig file that fails to load raises :class:`LoadError`."""
+    if _suffix(path) in USD_SUFFIXES:
+        from recipe_editor.io.usd import sharing_checked_stages
+
+        # The character check, the shot and the rig read compose the stage once among them.
+        with sharing_checked_stages():
+            return _load_shot_and_rig(path, clip)
+    return _load_shot_and_rig(path, clip)
+
+
+def _load_shot_and_rig(path: str | os.PathLike[str], clip: str | None
+                       ) -> tuple[Shot, Rig | None]:
     if is_character_file(path):
         from recipe_editor.io.character import clip_shot, read_character
 

@@ -14,11 +14,13 @@ Joint names USD prim names cannot hold (``Ear2.L``) are escaped reversibly by
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
 import re
-from collections.abc import Iterable
+import threading
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -410,10 +412,39 @@ def open_checked_stage(path: str | os.PathLike[str]) -> Any:
 
 
 def open_checked_stage_layers(path: str | os.PathLike[str]) -> tuple[Any, list[LayerUse]]:
-    """:func:`open_checked_stage` and every layer the stage read (``path`` itself first)."""
+    """:func:`open_checked_stage` and every layer the stage read (``path`` itself first);
+    inside :func:`sharing_checked_stages`, the stage an earlier call composed."""
+    shared: dict[str, tuple[Any, list[LayerUse]]] | None = getattr(_SHARING, "stages", None)
+    key = os.path.realpath(path)
+    if shared is not None and key in shared:
+        # Sharing keeps knots as stored: a crate's are unpacked (and de-regressed under the
+        # authoring mode in force) when read, which read_usd does under its own mode.
+        return shared[key]
     layers = LayerStack(str(path))
     uses = layers.check()
-    return layers.compose(), uses
+    result = layers.compose(), uses
+    if shared is not None:
+        shared[key] = result
+    return result
+
+
+#: The stages of the :func:`sharing_checked_stages` block the thread is in, by real path.
+_SHARING = threading.local()
+
+
+@contextlib.contextmanager
+def sharing_checked_stages() -> Iterator[None]:
+    """Within the block every OpenUSD file is checked and composed once: asking whether it
+    is a UsdSkel character, reading its shot and its rig share one stage instead of each
+    reading the file again. Blocks nest (the outermost one holds the stages)."""
+    if getattr(_SHARING, "stages", None) is not None:
+        yield
+        return
+    _SHARING.stages = {}
+    try:
+        yield
+    finally:
+        _SHARING.stages = None
 
 
 def _custom_info(stage: Any, file: str, problems: list[Problem]) -> dict[str, Any]:

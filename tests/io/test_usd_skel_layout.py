@@ -112,3 +112,29 @@ def test_the_fox_mesh_is_bound_and_usdskel_skins_it_as_we_do(tmp_path: Path) -> 
         err = np.abs(np.array(points) - ours).max() / size
         print(f"usdskel skinning frame {frame}: {err:.2e}")
         assert err < SKEL_TOL, (frame, err)
+
+
+@pytest.mark.parametrize("suffix", [".usda", ".usdc"])
+def test_a_skel_shot_is_checked_and_composed_once_and_read_as_stored(
+        tmp_path: Path, suffix: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    # The character check (a Skeleton: is it a character?), the shot and its rig share one
+    # checked stage; its wide tangents (the museum's regressive splines) come back as stored.
+    from recipe_editor.cli.cmd_validate import check_file
+    from recipe_editor.io import usd_stack
+    from recipe_editor.io.shots import load_shot_and_rig
+
+    src = tmp_path / "museum.json"
+    save_shot_json(museum_shot_on_rig(), src)
+    usd = tmp_path / f"museum{suffix}"
+    write_usd(load_shot(src), usd, layout="skel", rig=museum_rig())
+    checked: list[str] = []
+    check = usd_stack.LayerStack.check
+    monkeypatch.setattr(usd_stack.LayerStack, "check",
+                        lambda self: checked.append(self.root) or check(self))
+    shot, rig = load_shot_and_rig(usd)
+    assert checked == [str(usd)]
+    assert dump_shot(shot) == src.read_text(encoding="utf-8")
+    assert rig is not None and len(rig.joints) == len(museum_rig().joints)
+    checked.clear()
+    assert check_file(str(usd)) == ([], [])
+    assert checked == [str(usd)]
