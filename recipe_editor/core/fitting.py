@@ -6,7 +6,10 @@ curve through its two knots' values and slopes.  The spline is then linear in th
 values and slopes, which are solved together by least squares (a banded system, one
 pass over the samples).  Where a segment still misses a sample by more than the
 tolerance, a knot is added in its middle and the fit solved again, until every
-sample is within tolerance or the knot budget is spent.
+sample is within tolerance or the knot budget is spent.  A slope that only a sample at
+the far end of its segments reaches (one just before a knot set beside a step) is barely
+determined, and least squares would send it wherever that sample pulls: such a slope is
+pinned toward 0, like that of a knot with no samples near it.
 """
 
 from __future__ import annotations
@@ -20,6 +23,9 @@ from recipe_editor.core.ts import INTERP_CODES, Interp, Knot, KnotColumns, Splin
 
 #: Default tolerance, as a fraction of the samples' range (max - min).
 DEFAULT_TOLERANCE_FRACTION = 0.005
+#: A knot slope that changes the curve, across its longer segment, by more than this many
+#: times the samples' whole range is one the samples do not determine (it is pinned).
+RUNAWAY_REACH = 10.0
 
 
 def default_tolerance(values: np.ndarray) -> float:
@@ -130,8 +136,21 @@ def _solve(
             rhs += sums[10 + p]
         ab[3 + p - q] += sums[r]
     # A whisper of ridge keeps a knot with no samples nearby determined (its slope -> 0).
-    ab[3] += 1e-12 * max(float(ab[3].max()), 1.0)
+    pin = max(float(ab[3].max()), 1.0)
+    ab[3] += 1e-12 * pin
     x = solveh_banded(ab, rhs, lower=False, check_finite=False)
+    # A slope only a sample at the far end of its segments reaches, fitted to meet it, swings
+    # the curve far past every sample (6e10 on samples of 2e6 beside a step): such slopes get
+    # a ridge as heavy as the most-sampled unknown's weight, toward 0, until none is left.  A
+    # fit that needs no such pin is solved once, as before.
+    h = np.diff(kt)
+    longer = np.maximum(np.concatenate([h[:1], h]), np.concatenate([h, h[-1:]]))
+    size = RUNAWAY_REACH * max(float(np.ptp(y)), 1e-9 * max(float(np.abs(y).max()), 1.0))
+    pinned = np.zeros(k, dtype=bool)
+    while np.any(runaway := (np.abs(x[1::2]) * longer > size) & ~pinned):
+        pinned |= runaway
+        ab[3, 1::2] += np.where(runaway, pin, 0.0)
+        x = solveh_banded(ab, rhs, lower=False, check_finite=False)
     fitted = np.einsum("pn,pn->n", b, np.stack([x[2 * seg], x[2 * seg + 1],
                                                  x[2 * seg + 2], x[2 * seg + 3]]))
     return x[0::2], x[1::2], fitted

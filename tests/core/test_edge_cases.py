@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from recipe_editor.cli import main
@@ -421,6 +421,19 @@ def valid_spline(draw: st.DrawFn) -> Spline:
                                  st.floats(0.5, 500.0), st.none() | st.floats(0.5, 8.0)),
        targets=st.lists(st.tuples(st.floats(-100.0, 100.0), st.floats(-1e3, 1e3),
                                   st.floats(-200.0, 200.0)), min_size=1, max_size=3))
+# A high-pass of a near-vertical start beside a step: the fit once gave its filtered source a
+# slope of 6e10 (samples of 2e6), 1e12 once scaled, which no shot file holds.
+@example(source=Spline((
+    Knot(1.0, 8.0, None, Interp.HELD), Knot(2.0, 0.0, None, Interp.CURVE),
+    Knot(35.0, 0.0, None, Interp.HELD, 33.0, 692234.0, 0.0, 23950.0),
+    Knot(36.0, 1282.0, None, Interp.HELD), Knot(46.0, 0.0, None, Interp.HELD),
+    Knot(47.0, 0.0, None, Interp.HELD))),
+    start=0.0, length=0.0, loop=False, flt=Filter("highpass", 11.0),
+    targets=[(16.0, 2.0, -44.875)])
+# A 0.001-frame loop read 60000 periods on: its shifted copy's period is an ulp off.
+@example(source=Spline((Knot(13.0, 0.0, None, Interp.LINEAR), Knot(13.001, 1.0, None, Interp.HELD)),
+                       post_extrap=Extrapolation(ExtrapMode.LOOP_RESET)),
+         start=0.0, length=13.0, loop=False, flt=None, targets=[(1.0, 0.0, 3.0)])
 def test_any_valid_source_and_recipe_apply_to_a_file_that_loads(
         source: Spline, start: float, length: float, loop: bool, flt: Filter | None,
         targets: list[tuple[float, float, float]]) -> None:
@@ -437,9 +450,36 @@ def test_any_valid_source_and_recipe_apply_to_a_file_that_loads(
         size = max(1.0, max(abs(k.value) for k in source.knots))
         for tgt in r.ingredients[0].targets:
             want = tgt.scale * source.eval(t - tgt.shift) + tgt.offset
-            np.testing.assert_allclose(applied.avars[tgt.avar].eval(t), want, rtol=1e-9,
-                                       atol=1e-7 * size * max(1.0, abs(tgt.scale)),
-                                       err_msg=tgt.avar)
+            got = applied.avars[tgt.avar].eval(t)
+            tol = (1e-9 * np.abs(want) + 1e-7 * size * max(1.0, abs(tgt.scale))
+                   + loop_drift(source, tgt, t))
+            bad = np.flatnonzero(~(np.abs(got - want) <= tol))
+            assert bad.size == 0, (tgt.avar, t[bad], got[bad], want[bad], tol[bad])
+
+
+def loop_drift(source: Spline, target: Target, t: np.ndarray) -> np.ndarray:
+    """How far a shifted copy may drift from ``source`` at ``t`` in a looping extrapolation.
+
+    Shifting rounds each knot time to the doubles near its new time, so the loop's period
+    changes by up to ``2 eps |time|``; ``n`` periods past the knots the phase is ``n`` times
+    that off (a 0.001-frame loop 60 frames on is 60000 periods: ~1e-10 frames), and the
+    value moves by the curve's steepest slope (taken at twice what dense samples find)
+    times the phase.  Ts evaluates both splines exactly as we do; the drift is the shift's.
+    """
+    t0, t1 = source.knots[0].time, source.knots[-1].time
+    period = t1 - t0
+    if period <= 0.0:
+        return np.zeros_like(t)
+    u = t - target.shift
+    periods = np.zeros_like(t)
+    if source.post_extrap.mode.is_loop:
+        periods = np.where(u > t1, (u - t1) / period, periods)
+    if source.pre_extrap.mode.is_loop:
+        periods = np.where(u < t0, (t0 - u) / period, periods)
+    phase = periods * 2.0 * np.finfo(float).eps * (max(abs(t0), abs(t1)) + abs(target.shift))
+    slope = 2.0 * np.nanmax(np.abs(source.eval_derivative(
+        np.linspace(t0, t1, 2000 * source.knot_count))))
+    return abs(target.scale) * slope * phase
 
 
 def regressive(spline: Spline) -> bool:

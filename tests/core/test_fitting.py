@@ -85,3 +85,14 @@ def test_single_sample_and_bad_input() -> None:
         fit_spline([0.0, 1.0], [1.0], [])
     with pytest.raises(ValueError):
         fit_spline([1.0, 0.0], [1.0, 2.0], [])
+
+
+def test_a_step_beside_a_knot_is_fitted_without_a_runaway_slope() -> None:
+    """A step between two samples, a knot just after it, a budget the fit spends: a knot whose
+    slope only the sample before the step reaches once took a slope that swung the curve to
+    a thousand times the samples' size.  A cubic overshoots a step, but by less than it."""
+    t = np.arange(12) * 0.25
+    y = np.where(t <= t[5], 1e6 + 1e5 * np.sin(t), -1e6 + 1e5 * np.cos(t))
+    fit = fit_spline(t, y, [t[5] + 0.003], max_knots=6)
+    dense = np.linspace(t[0], t[-1], 20001)
+    assert np.abs(fit.eval(dense)).max() < 2.0 * np.abs(y).max()
