@@ -630,16 +630,51 @@ def _applied_source(source: Avar, shot: Shot) -> Avar:
     return filtered_source(Ingredient("extracted", "source"), source, shot)
 
 
-def _applied_curve(curve: Avar, grid: _Grid) -> Callable[[np.ndarray], np.ndarray]:
-    """A function: times -> ``curve`` at those times, from ``CURVE_OVERSAMPLING`` samples per
-    grid step joined linearly (held outside a plain shot's grid, wrapped around a loop)."""
-    step = grid.dt / CURVE_OVERSAMPLING
-    n = grid.times.size
-    periodic = grid.period is not None
-    count = n * CURVE_OVERSAMPLING if periodic else (n - 1) * CURVE_OVERSAMPLING + 1
-    t0 = float(grid.times[0])
-    fine = _eval_avar(curve, t0 + step * np.arange(count), grid)
-    return lambda u: _interp_uniform(fine, t0, step, u, periodic)
+class _FineCurve:
+    """A curve read from ``CURVE_OVERSAMPLING`` samples per grid step joined linearly (held
+    outside a plain shot's grid, wrapped around a loop): ``self(u)`` at any times,
+    :meth:`shifted` at the grid's own times less one shift per row."""
+
+    def __init__(self, curve: Avar, grid: _Grid) -> None:
+        self.step = grid.dt / CURVE_OVERSAMPLING
+        self.n = grid.times.size
+        self.periodic = grid.period is not None
+        count = (self.n * CURVE_OVERSAMPLING if self.periodic
+                 else (self.n - 1) * CURVE_OVERSAMPLING + 1)
+        self.t0 = float(grid.times[0])
+        self.fine = _eval_avar(curve, self.t0 + self.step * np.arange(count), grid)
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        return _interp_uniform(self.fine, self.t0, self.step, u, self.periodic)
+
+    def shifted(self, shifts: np.ndarray) -> np.ndarray:
+        """Row ``r``: the curve at ``grid.times - shifts[r]``. The grid's times are a whole
+        number of fine steps apart, so a row shares one fraction of a step: the sample
+        indices are an integer stride and one weight per row, not a floor per value."""
+        fine, count = self.fine, self.fine.size
+        q = -np.asarray(shifts, dtype=float) / self.step
+        base = np.floor(q)
+        frac = (q - base)[:, None]
+        idx = np.arange(self.n, dtype=np.intp)[None, :] * CURVE_OVERSAMPLING \
+            + base.astype(np.intp)[:, None]
+        if self.periodic:
+            idx %= count
+            nxt = idx + 1
+            nxt[nxt == count] = 0
+        else:
+            # Held outside: before the first sample its value, past the last its value.
+            below, above = idx < 0, idx >= count - 1
+            idx = np.clip(idx, 0, count - 2)
+            nxt = idx + 1
+            frac = np.where(below, 0.0, np.where(above, 1.0, frac))
+        lo = fine[idx]
+        return lo + frac * (fine[nxt] - lo)
+
+
+def _applied_curve(curve: Avar, grid: _Grid) -> _FineCurve:
+    """``curve`` read as a :class:`_FineCurve` on ``grid`` (within about 0.05% of its range
+    of the curve itself)."""
+    return _FineCurve(curve, grid)
 
 
 def _check_names(shot: Shot, source: str, targets: Sequence[str]) -> None:
@@ -770,7 +805,8 @@ def extract_ingredient(
             if fit_sampler is not sampler:
                 # Step 2 against the curve the samples are applied as, at the shift found.
                 mask = _overlap_mask(grid, (k - 1.0) * grid.dt, (k + 1.0) * grid.dt)
-                s_fit = fit_sampler(t[None, :] - lf.shift[:, None])
+                assert isinstance(fit_sampler, _FineCurve)
+                s_fit = fit_sampler.shifted(lf.shift)
                 bf = _BruteFit(d[active][rows], s_fit, mask)
                 bf.refit_offset(d_raw[active][rows], s_fit, mask)
                 fits = replace(fits, ncc=bf.corr, scale=bf.scale, offset=bf.offset, r2=bf.r2,

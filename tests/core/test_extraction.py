@@ -713,3 +713,18 @@ def test_a_clearly_better_fit_wins_over_continuity() -> None:
     # Only whole strokes away does the fin fit as well, mirrored too.
     assert sorted(round(a.shift, 2) for a in fin.alternatives) == [-30.0, -14.0, 18.0]
     assert all(a.scale < 0 for a in fin.alternatives)
+
+
+@pytest.mark.parametrize("period", [None, 40.0])
+def test_the_fine_curves_shifted_rows_are_its_values_at_the_shifted_times(period) -> None:
+    """The strided read of a fine curve at the grid's times less a shift per row gives what
+    reading it at those times does, inside, before and after the samples and across a loop."""
+    from recipe_editor.core import extraction as ex
+
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 40.0)
+    grid = ex._Grid(t, 1.0, period, 0.0, 39.0)
+    curve = ex._FineCurve(BakedAvar(t, np.sin(t / 3.0) + rng.normal(size=t.size)), grid)
+    shifts = np.concatenate([[0.0, 1.0, -1.0, 0.5, 39.0, -39.0], rng.uniform(-60, 60, 300)])
+    np.testing.assert_allclose(curve.shifted(shifts), curve(t[None, :] - shifts[:, None]),
+                               rtol=0, atol=1e-12)
