@@ -52,17 +52,9 @@ def test_validating_a_recipe_imports_neither_openusd_nor_scipy_nor_numba() -> No
     assert "jsonschema" in modules
 
 
-def test_the_probe_sees_an_openusd_import(tmp_path: Path) -> None:
-    usda = tmp_path / "shot.usda"
-    status, _ = imported_by("convert", str(ROOT / "example_shots" / "spine_breathing.json"),
-                            str(usda))
-    assert status == 0
-    status, modules = imported_by("validate", str(usda))
-    assert status == 0 and "pxr" in modules
-
-
 def test_validating_a_usda_shot_imports_no_scipy(tmp_path: Path) -> None:
-    # Asking whether a .usda is a UsdSkel character must not load the character readers.
+    # Asking whether a .usda is a UsdSkel character must not load the character readers;
+    # the probe does see OpenUSD's import there, so its silence elsewhere means something.
     usda = tmp_path / "shot.usda"
     status, _ = imported_by("convert", str(ROOT / "example_shots" / "fish_swim_turns.json"),
                             str(usda))
