@@ -35,12 +35,15 @@ from __future__ import annotations
 
 import base64
 import binascii
+import importlib.util
 import io
 import json
 import os
 import re
 import stat
 import struct
+import subprocess
+import sys
 import urllib.parse
 import warnings
 from collections.abc import Callable
@@ -76,6 +79,83 @@ from recipe_editor.io.files import not_regular_message
 
 #: How far a quaternion may be from unit length and still be normalised.
 QUATERNION_TOLERANCE = 1e-3
+
+class DracoError(Exception):
+    """Draco data that does not decode, or that made the decoder crash."""
+
+
+#: Run by :func:`draco_decode` in a child process. Reads an ``.npz`` on stdin: Draco blobs
+#: ``b<k>`` and the unique attribute ids ``i<k>`` wanted from each; writes one to stdout:
+#: per blob ``f<k>`` (faces) and ``a<k>_<id>`` per attribute found, or ``e<k>`` (the
+#: decoder's exception name) when that blob does not decode.
+DRACO_CHILD = """
+import io, sys
+import numpy as np
+import DracoPy
+jobs = np.load(io.BytesIO(sys.stdin.buffer.read()), allow_pickle=False)
+out = {}
+for k in range(sum(name.startswith("b") for name in jobs.files)):
+    try:
+        decoded = DracoPy.decode(jobs[f"b{k}"].tobytes())
+    except Exception as exc:
+        out[f"e{k}"] = np.array(type(exc).__name__)
+        continue
+    out[f"f{k}"] = np.asarray(decoded.faces, dtype=np.int64)
+    for uid in jobs[f"i{k}"].tolist():
+        found = decoded.get_attribute_by_unique_id(int(uid))
+        if isinstance(found, dict) and found.get("data") is not None:
+            data = np.asarray(found["data"])
+            out[f"a{k}_{uid}"] = data.reshape(len(data), -1)
+buf = io.BytesIO()
+np.savez(buf, **out)
+sys.stdout.buffer.write(buf.getvalue())
+"""
+
+#: One decoded Draco mesh: its faces and its attributes by unique id, or why it did not decode.
+DracoMesh = tuple[np.ndarray, dict[int, np.ndarray]] | DracoError
+
+
+def _draco_wanted(ids: dict[Any, Any], attrs: dict[Any, Any]) -> dict[Any, int]:
+    """The Draco unique id of each attribute the primitive names, by attribute name."""
+    return {name: int(uid) for name, uid in ids.items()
+            if attrs.get(name) is not None and _is_int(uid)}
+
+
+def draco_decode(jobs: list[tuple[bytes, list[int]]]) -> list[DracoMesh]:
+    """Per ``(blob, unique ids)`` job, the faces and the attributes (those present) of a Draco
+    mesh, or the :class:`DracoError` saying why it does not decode. All are decoded in one
+    child process, so that damaged data that crashes the decoder (a C++ library) cannot take
+    this process with it: then every job's result is that error."""
+    arrays: dict[str, Any] = {}
+    for k, (blob, ids) in enumerate(jobs):
+        arrays[f"b{k}"] = np.frombuffer(blob, dtype=np.uint8)
+        arrays[f"i{k}"] = np.asarray(ids, dtype=np.int64)
+    packed = io.BytesIO()
+    np.savez(packed, **arrays)
+    try:
+        done = subprocess.run([sys.executable, "-c", DRACO_CHILD], input=packed.getvalue(),
+                              capture_output=True, check=False, timeout=120)
+    except subprocess.TimeoutExpired:
+        return [DracoError("the Draco decoder did not finish in 120 s")] * len(jobs)
+    if done.returncode != 0:
+        if done.returncode < 0:
+            why = (f"the Draco data crashed the decoder (signal {-done.returncode}); it was "
+                   "decoded in a child process, so nothing else was affected")
+        else:
+            last = done.stderr.decode("utf-8", "replace").strip().splitlines()
+            why = f"the Draco decoder failed ({last[-1] if last else 'no reason given'})"
+        return [DracoError(why)] * len(jobs)
+    results: list[DracoMesh] = []
+    with np.load(io.BytesIO(done.stdout), allow_pickle=False) as npz:
+        for k in range(len(jobs)):
+            if f"e{k}" in npz.files:
+                results.append(DracoError(f"the Draco data does not decode ({npz[f'e{k}']})"))
+                continue
+            prefix = f"a{k}_"
+            results.append((npz[f"f{k}"], {int(name[len(prefix):]): npz[name]
+                                           for name in npz.files if name.startswith(prefix)}))
+    return results
+
 
 _GLB_MAGIC = b"glTF"
 _CHUNK_JSON = 0x4E4F534A
@@ -131,6 +211,7 @@ class _Reader:
         self._accessors: dict[tuple[int, bool], np.ndarray] = {}
         # Decoded Draco attributes and indices, by the accessor they stand in for.
         self._draco_raw: dict[int, np.ndarray] = {}
+        self._draco_batch: dict[tuple[Any, tuple[int, ...]], DracoMesh] | None = None
         self.glb_bin: bytes | None = None
         self.doc = self._parse()
 
@@ -763,38 +844,57 @@ class _Reader:
     def _decode_draco(self, ext: Any, prim: Any, mesh: int, p: int, w: str) -> bool:
         """Decode a ``KHR_draco_mesh_compression`` primitive (DracoPy, Google's Draco decoder)
         into stand-ins for its accessors; False (with a warning) when it cannot be."""
-        try:
-            import DracoPy
-        except ImportError:
+        if importlib.util.find_spec("DracoPy") is None:
             self.warnings.append(f"mesh {mesh} primitive {p} is Draco-compressed and DracoPy "
                                  "is not installed; it is not drawn")
             return False
         ew = f"{w}.extensions.KHR_draco_mesh_compression"
         data, vo, vl, _ = self.view(_get(ext, "bufferView"), f"{ew}.bufferView")
-        try:
-            decoded = DracoPy.decode(bytes(data[vo:vo + vl]))
-        except Exception as exc:  # the decoder raises its own kinds for damaged data
-            raise self.fail(ew, f"the Draco data does not decode ({type(exc).__name__})") \
-                from None
         ids = _get(ext, "attributes")
         attrs = _get(prim, "attributes")
         if not isinstance(ids, dict) or not isinstance(attrs, dict):
             raise self.fail(ew, "needs its attributes")
-        for name, uid in ids.items():
-            acc = attrs.get(name)
-            if acc is None or not _is_int(uid):
-                continue
-            acc = self.index(acc, self.doc.accessors, f"{w}.attributes.{name}", "accessor")
-            found = decoded.get_attribute_by_unique_id(uid)
-            if not isinstance(found, dict) or found.get("data") is None:
+        wanted = _draco_wanted(ids, attrs)
+        result = self._draco_decoded().get((_get(ext, "bufferView"), tuple(wanted.values())))
+        if result is None:
+            result = draco_decode([(bytes(data[vo:vo + vl]), list(wanted.values()))])[0]
+        if isinstance(result, DracoError):
+            raise self.fail(ew, str(result))
+        faces, found = result
+        for name, uid in wanted.items():
+            acc = self.index(attrs[name], self.doc.accessors, f"{w}.attributes.{name}",
+                             "accessor")
+            if uid not in found:
                 raise self.fail(f"{ew}.attributes.{name}", f"attribute {uid} is not in the "
                                 "Draco data")
-            self._draco_raw[acc] = np.asarray(found["data"]).reshape(len(found["data"]), -1)
+            self._draco_raw[acc] = found[uid]
         indices = _get(prim, "indices")
         if indices is not None:
             acc = self.index(indices, self.doc.accessors, f"{w}.indices", "accessor")
-            self._draco_raw[acc] = np.asarray(decoded.faces, dtype=np.int64).reshape(-1, 1)
+            self._draco_raw[acc] = faces.astype(np.int64).reshape(-1, 1)
         return True
+
+    def _draco_decoded(self) -> dict[tuple[Any, tuple[int, ...]], DracoMesh]:
+        """Every well-formed Draco primitive of the file, decoded together in one child
+        process the first time one is needed, by (buffer view, attribute ids)."""
+        if self._draco_batch is None:
+            jobs: dict[tuple[Any, tuple[int, ...]], bytes] = {}
+            for mesh in self.doc.meshes if isinstance(self.doc.meshes, list) else []:
+                for prim in _get(mesh, "primitives") or [] if isinstance(mesh, dict) else []:
+                    ext = (_get(prim, "extensions") or {}) if isinstance(prim, dict) else {}
+                    ext = ext.get("KHR_draco_mesh_compression") if isinstance(ext, dict) else None
+                    ids, attrs = _get(ext, "attributes"), _get(prim, "attributes")
+                    if not (isinstance(ids, dict) and isinstance(attrs, dict)):
+                        continue
+                    try:
+                        data, vo, vl, _ = self.view(_get(ext, "bufferView"), "draco")
+                    except LoadError:
+                        continue  # said with its path when the primitive itself is read
+                    key = (_get(ext, "bufferView"), tuple(_draco_wanted(ids, attrs).values()))
+                    jobs.setdefault(key, bytes(data[vo:vo + vl]))
+            decoded = draco_decode([(blob, list(key[1])) for key, blob in jobs.items()])
+            self._draco_batch = dict(zip(jobs, decoded, strict=True))
+        return self._draco_batch
 
     def _faces(self, indices: Any, mode: int, v: int, w: str) -> np.ndarray:
         if indices is None:

@@ -143,6 +143,43 @@ def test_the_huskys_draco_mesh_is_decoded(characters: dict) -> None:
         character_size(husky.rig)
 
 
+def husky_with_draco_bytes(tmp_path: Path, fill: int) -> Path:
+    """A copy of the husky whose Draco-compressed mesh data is overwritten with ``fill``."""
+    import struct
+
+    blob = bytearray((CHARACTERS / "quaternius_husky.glb").read_bytes())
+    json_len = struct.unpack_from("<I", blob, 12)[0]
+    doc = json.loads(blob[20:20 + json_len])
+    bin_start = 20 + json_len + 8
+    for mesh in doc["meshes"]:
+        for prim in mesh["primitives"]:
+            ext = prim.get("extensions", {}).get("KHR_draco_mesh_compression")
+            if ext is not None:
+                bv = doc["bufferViews"][ext["bufferView"]]
+                at = bin_start + bv.get("byteOffset", 0)
+                blob[at:at + bv["byteLength"]] = bytes([fill]) * bv["byteLength"]
+    out = tmp_path / "husky_damaged.glb"
+    out.write_bytes(bytes(blob))
+    return out
+
+
+def test_damaged_draco_data_is_one_line_naming_the_primitive(tmp_path: Path) -> None:
+    with pytest.raises(LoadError, match=r"KHR_draco_mesh_compression: the Draco data does not "
+                                        r"decode \(\w+\)"):
+        read_gltf(husky_with_draco_bytes(tmp_path, 0xFF))
+
+
+def test_a_decoder_crash_is_a_load_error_not_the_end_of_this_process(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Draco is a C++ library: the decode runs in a child process, and a crash there (here
+    a real abort) is one line about the file while this process goes on."""
+    from recipe_editor.io import gltf
+
+    monkeypatch.setattr(gltf, "DRACO_CHILD", "import os; os.abort()")
+    with pytest.raises(LoadError, match=r"crashed the decoder \(signal 6\)"):
+        read_gltf(CHARACTERS / "quaternius_husky.glb")
+
+
 def naive_world(doc: dict, binary: bytes, anim: dict, key: int) -> dict[str, np.ndarray]:
     """World matrices of every named node at key ``key`` of ``anim``, composed directly from
     the file's TRS (an independent reading: struct-free numpy views of float accessors)."""
