@@ -15,11 +15,10 @@ from PySide6.QtGui import QMouseEvent
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 
+from tests.qt.mouse import LEFT, NOMOD, RIGHT
+
 pytestmark = pytest.mark.gui
 
-LEFT = Qt.MouseButton.LeftButton
-RIGHT = Qt.MouseButton.RightButton
-NOMOD = Qt.KeyboardModifier.NoModifier
 SOURCE = "root.rz"
 
 

@@ -20,14 +20,10 @@ from PySide6.QtWidgets import QApplication, QMenu
 
 from recipe_editor.core.rig import Rig
 from recipe_editor.model.hierarchy import STATIC_ROTATION, STATIC_TRANSLATION, joint_of
+from tests.qt.mouse import CTRL, LEFT, NOMOD, RIGHT, SHIFT
 
 pytestmark = pytest.mark.gui
 
-LEFT = Qt.MouseButton.LeftButton
-RIGHT = Qt.MouseButton.RightButton
-NOMOD = Qt.KeyboardModifier.NoModifier
-SHIFT = Qt.KeyboardModifier.ShiftModifier
-CTRL = Qt.KeyboardModifier.ControlModifier
 FOX = Path(__file__).resolve().parents[1] / "data" / "characters" / "quaternius_fox.glb"
 TAIL = [f"Tail{i}" for i in range(2, 9)]
 

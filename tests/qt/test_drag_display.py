@@ -14,11 +14,10 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
 from recipe_editor.core.ts import evaluate
+from tests.qt.mouse import LEFT, NOMOD
 
 pytestmark = pytest.mark.gui
 
-LEFT = Qt.MouseButton.LeftButton
-NOMOD = Qt.KeyboardModifier.NoModifier
 SOURCE = "root.rz"
 
 

@@ -19,11 +19,10 @@ from PySide6.QtWidgets import QApplication, QMessageBox
 from recipe_editor.io.recipe_json import load_recipe
 from recipe_editor.io.shots import load_shot
 from recipe_editor.resources import DEFAULT_RECIPE, DEFAULT_SHOT
+from tests.qt.mouse import CTRL
 from tests.qt.test_main_window import answer_modal
 
 pytestmark = pytest.mark.gui
-
-CTRL = Qt.KeyboardModifier.ControlModifier
 
 
 def test_save_recipe_and_reopen_round_trips(make_window, tmp_path, qtbot):

@@ -21,12 +21,9 @@ from recipe_editor.core.ts import Knot, Spline
 from recipe_editor.model.document import Document
 from recipe_editor.qt.curve_editor import CurveEditor
 from recipe_editor.qt.ingredient_table import IngredientTable
+from tests.qt.mouse import CTRL, LEFT, NOMOD
 
 pytestmark = pytest.mark.gui
-
-LEFT = Qt.MouseButton.LeftButton
-NOMOD = Qt.KeyboardModifier.NoModifier
-CTRL = Qt.KeyboardModifier.ControlModifier
 
 
 def _focus(qtbot, window, widget) -> None:

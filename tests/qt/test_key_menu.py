@@ -7,11 +7,11 @@ from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
 from recipe_editor.core.ts import Interp, auto_tangents
+from tests.qt.mouse import LEFT
 
 pytestmark = pytest.mark.gui
 
 SOURCE = "root.rz"
-LEFT = Qt.MouseButton.LeftButton
 
 
 def _select_middle_knot(window, qtbot) -> int:

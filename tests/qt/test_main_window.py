@@ -14,13 +14,10 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QMessageBox
 
 from recipe_editor.qt.extraction_dialog import ExtractionDialog
+from tests.qt.mouse import CTRL, LEFT, NOMOD, SHIFT
 
 pytestmark = pytest.mark.gui
 
-LEFT = Qt.MouseButton.LeftButton
-NOMOD = Qt.KeyboardModifier.NoModifier
-CTRL = Qt.KeyboardModifier.ControlModifier
-SHIFT = Qt.KeyboardModifier.ShiftModifier
 SOURCE = "root.rz"
 
 

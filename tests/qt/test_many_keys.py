@@ -19,16 +19,10 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 
 from recipe_editor.core.ts import Interp, evaluate
+from tests.qt.mouse import ALT, CTRL, LEFT, MIDDLE, NOMOD, SHIFT
 
 pytestmark = pytest.mark.gui
 
-LEFT = Qt.MouseButton.LeftButton
-RIGHT = Qt.MouseButton.RightButton
-MIDDLE = Qt.MouseButton.MiddleButton
-NOMOD = Qt.KeyboardModifier.NoModifier
-SHIFT = Qt.KeyboardModifier.ShiftModifier
-CTRL = Qt.KeyboardModifier.ControlModifier
-ALT = Qt.KeyboardModifier.AltModifier
 SOURCE = "root.rz"
 
 

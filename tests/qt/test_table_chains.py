@@ -17,13 +17,9 @@ from PySide6.QtWidgets import QApplication, QMenu
 
 from recipe_editor.core.recipe_types import Filter
 from recipe_editor.qt.ingredient_model import COL_AVAR, COL_SCALE, COL_SHIFT
+from tests.qt.mouse import CTRL, LEFT, NOMOD, SHIFT
 
 pytestmark = pytest.mark.gui
-
-LEFT = Qt.MouseButton.LeftButton
-NOMOD = Qt.KeyboardModifier.NoModifier
-SHIFT = Qt.KeyboardModifier.ShiftModifier
-CTRL = Qt.KeyboardModifier.ControlModifier
 
 
 def _activate(window, qtbot) -> None:
